@@ -17,7 +17,7 @@ CONSOLE_SCRIPTS = [
     "mcap_logger_node = hev_em.nodes.mcap_logger_node:main",
     "plant_sim_node = hev_em_sim.plant_sim_node:main",
     "bag_player_node = hev_em_sim.bag_player_node:main",
-    "bringup = hev_em.nodes.bringup:main",
+    "bringup = hev_em_sim.bringup:main",
 ]
 
 setup(

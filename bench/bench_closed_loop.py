@@ -29,12 +29,12 @@ TARGET_S = 5.0
 
 def offline(strategy: str) -> dict[str, float]:
     """simulate() over NEDC: the reference figures and its time."""
-    from hev_em.analysis.scenarios import make_strategy
     from hev_em.cycles import load_cycle
     from hev_em.model.demand import demand_series
     from hev_em.model.parallel_hybrid import ParallelHybrid
     from hev_em.model.params import default_vehicle_path, load_vehicle
-    from hev_em_sim.runner import simulate
+    from hev_em.sim.simulate import simulate
+    from hev_em.strategy.factory import make_strategy
 
     model = ParallelHybrid(load_vehicle(default_vehicle_path()))
     demand = demand_series(model.vehicle, load_cycle("nedc"))
@@ -50,7 +50,7 @@ def in_process(
     import rclpy
     import rclpy.context
 
-    from hev_em.nodes.bringup import run_closed_loop
+    from hev_em_sim.bringup import run_closed_loop
 
     t0 = time.perf_counter()
     context = rclpy.context.Context()

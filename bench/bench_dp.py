@@ -42,9 +42,9 @@ from hev_em.dp.reference import reference_value  # noqa: E402
 from hev_em.model.demand import DemandSeries, demand_series  # noqa: E402
 from hev_em.model.parallel_hybrid import ParallelHybrid  # noqa: E402
 from hev_em.model.params import default_vehicle_path, load_vehicle  # noqa: E402
+from hev_em.sim.simulate import simulate  # noqa: E402
 from hev_em.strategy.controller import EcmsStrategy  # noqa: E402
 from hev_em.strategy.lambda_control import ConstantLambda  # noqa: E402
-from hev_em_sim.runner import simulate  # noqa: E402
 
 DAY_STEPS = 86_400
 NEDC_RES = 5e-5

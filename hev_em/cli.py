@@ -139,8 +139,8 @@ def cmd_cycles(args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from hev_em.analysis.scenarios import make_strategy
-    from hev_em_sim.runner import simulate
+    from hev_em.sim.simulate import simulate
+    from hev_em.strategy.factory import make_strategy
 
     model, demand = _model_and_demand(args)
     if args.soe0 is not None and not (model.battery.soe_min <= args.soe0 <= model.battery.soe_max):
@@ -195,7 +195,7 @@ def cmd_table3(args: argparse.Namespace) -> int:
     md = table3_markdown(table)
     out = _out_dir(args)
     if out is not None:
-        from hev_em.analysis.run import _atomic_write
+        from hev_em.sim.run import _atomic_write
 
         _atomic_write(out / "table3.md", md)
         _atomic_write(out / "result.json", json.dumps(_finite({"rows": table}), indent=2) + "\n")
@@ -280,7 +280,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     if out is not None:
-        from hev_em.analysis.run import _atomic_write
+        from hev_em.sim.run import _atomic_write
 
         _atomic_write(out / "result.json", json.dumps(_finite(obj), indent=2) + "\n")
     _emit(args, obj, text)

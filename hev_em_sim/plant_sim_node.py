@@ -46,8 +46,8 @@ from hev_em.nodes.node_params import (
     declare_vehicle,
     node_main,
 )
+from hev_em.sim.plant import Plant, PlantStep
 from hev_em_msgs.msg import DriveDemand, EmCommand, PlantState, StorageState
-from hev_em_sim.plant import Plant, PlantStep
 
 NODE_NAME = "plant_sim_node"
 MODES = ("lockstep", "realtime")

@@ -13,12 +13,12 @@ from typing import Any
 
 import numpy as np
 
-from hev_em.analysis.run import Run
 from hev_em.bag import BagError, BagReader
 from hev_em.model.demand import DemandSeries
 from hev_em.model.factory import make_topology
 from hev_em.model.params import default_vehicle_path, load_vehicle
 from hev_em.model.topology import Topology
+from hev_em.sim.run import Run
 
 DEMAND = "/hev/drive_demand"
 PLANT = "/hev/plant_state"

@@ -12,13 +12,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from hev_em.analysis.run import Run
 from hev_em.model.demand import DemandSeries
 from hev_em.model.topology import Topology
+from hev_em.sim.run import Run
+from hev_em.sim.simulate import simulate
 from hev_em.strategy.controller import EcmsStrategy
 from hev_em.strategy.lambda_control import ConstantLambda
 from hev_em.strategy.modes import ModeSet
-from hev_em_sim.runner import simulate
 
 #: Upper end of the search: lambda * h_f ~ 400, far beyond any engine's fuel slope.
 MAX_LAMBDA_GPJ = 1e-2

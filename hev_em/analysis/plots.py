@@ -11,8 +11,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from hev_em.analysis.run import Run  # noqa: E402
 from hev_em.model.engine import FuelMap  # noqa: E402
+from hev_em.sim.run import Run  # noqa: E402
 
 
 def _save(fig: plt.Figure, path: Path) -> Path:

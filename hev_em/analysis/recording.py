@@ -12,10 +12,10 @@ import math
 from pathlib import Path
 from typing import Any
 
-from hev_em.analysis.run import Run
 from hev_em.bag import BagWriter, qos_profiles_yaml
 from hev_em.model.demand import DemandSeries
 from hev_em.model.topology import Topology
+from hev_em.sim.run import Run
 
 TOPICS = {
     "/hev/drive_demand": "hev_em_msgs/msg/DriveDemand",

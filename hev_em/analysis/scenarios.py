@@ -12,20 +12,13 @@ from dataclasses import dataclass
 from typing import Any
 
 from hev_em.analysis.lambda_search import find_lambda
-from hev_em.analysis.run import Run
 from hev_em.model.demand import DemandSeries
 from hev_em.model.topology import Topology
-from hev_em.strategy.controller import (
-    BaselineStrategy,
-    EcmsStrategy,
-    Strategy,
-    pi_lambda_from_config,
-)
-from hev_em.strategy.lambda_control import ConstantLambda
+from hev_em.sim.run import Run
+from hev_em.sim.simulate import simulate
+from hev_em.strategy.controller import BaselineStrategy
+from hev_em.strategy.factory import make_strategy
 from hev_em.strategy.modes import ModeSet
-from hev_em_sim.runner import simulate
-
-STRATEGIES = ("baseline", "ecms", "ecms-pi")
 
 #: The paper's reported reductions against Sim1 (sec. VI), percent.
 PAPER_REDUCTION_PCT: dict[str, float | None] = {
@@ -39,20 +32,6 @@ PAPER_REDUCTION_PCT: dict[str, float | None] = {
 }
 
 SIM_MODES = {"Sim3": "all", "Sim5": "MA,C", "Sim6": "MO,R", "Sim7": "MO,C"}
-
-
-def make_strategy(
-    model: Topology, name: str, lambda_gpj: float | None = None, modes: ModeSet | None = None
-) -> Strategy:
-    """baseline | ecms (constant lambda; default lambda0 of the config) | ecms-pi."""
-    if name == "baseline":
-        return BaselineStrategy(model)
-    if name == "ecms":
-        lam = model.vehicle.strategy.lambda0_gpj if lambda_gpj is None else lambda_gpj
-        return EcmsStrategy(model, ConstantLambda(lam), modes)
-    if name == "ecms-pi":
-        return EcmsStrategy(model, pi_lambda_from_config(model), modes)
-    raise ValueError(f"unknown strategy '{name}': choose one of {', '.join(STRATEGIES)}")
 
 
 @dataclass

@@ -1,7 +1,7 @@
 """Offline dynamic programming over a whole cycle (Sim2, the benchmark of sec. VI).
 
 Entry points: :func:`solve_dp` (model and demand) and :func:`dp_cycle` (cycle by name);
-both return a :class:`DpResult` whose ``to_run()`` is an ``hev_em.analysis.run.Run``.
+both return a :class:`DpResult` whose ``to_run()`` is an ``hev_em.sim.run.Run``.
 """
 
 from hev_em.dp.backward import DpInfeasibleError

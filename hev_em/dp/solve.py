@@ -19,7 +19,6 @@ from typing import Any, Literal
 
 import numpy as np
 
-from hev_em.analysis.run import Run
 from hev_em.cycles import Cycle, load_cycle
 from hev_em.dp.backward import Backward, DpInfeasibleError, solve_backward
 from hev_em.dp.forward import DpPolicy
@@ -29,6 +28,8 @@ from hev_em.model.demand import DemandSeries, demand_series
 from hev_em.model.factory import make_topology
 from hev_em.model.params import VehicleParams, default_vehicle_path, load_vehicle
 from hev_em.model.topology import Topology
+from hev_em.sim.run import Run
+from hev_em.sim.simulate import simulate
 from hev_em.strategy.modes import ModeSet
 
 Terminal = Literal["equal", "at_least"]
@@ -168,7 +169,6 @@ def solve_dp(
 
 
 def _forward_run(model: Topology, demand: DemandSeries, policy: DpPolicy, e0: float) -> Run:
-    from hev_em_sim.runner import simulate  # the plant side; imported late to keep layers
 
     return simulate(model, demand, policy, soe0=e0 / model.battery.e_cap_j)
 

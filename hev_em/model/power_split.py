@@ -70,9 +70,8 @@ from hev_em.model.battery import Battery
 from hev_em.model.demand import Demand
 from hev_em.model.engine_map import EngineMap
 from hev_em.model.motor_generator import MotorGenerator
-from hev_em.model.parallel_hybrid import BOUND_TOL_W, PowerFlow
 from hev_em.model.params import ConfigError, VehicleParams
-from hev_em.model.topology import Actuators
+from hev_em.model.topology import BOUND_TOL_W, Actuators, PowerFlow
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]

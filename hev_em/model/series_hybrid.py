@@ -40,9 +40,8 @@ from hev_em.model.battery import Battery
 from hev_em.model.demand import Demand
 from hev_em.model.engine_map import DEFAULT_FIT_TOL_GPS, ConvexFuelFit, ELine, EngineMap, convex_fit
 from hev_em.model.motor_generator import MotorGenerator
-from hev_em.model.parallel_hybrid import BOUND_TOL_W, PowerFlow
 from hev_em.model.params import ConfigError, EngineMapParams, VehicleParams
-from hev_em.model.topology import Actuators
+from hev_em.model.topology import BOUND_TOL_W, Actuators, PowerFlow
 
 #: Traction electric power the motor may take or give in one step: (lo, hi, demand beyond it).
 Traction = tuple[float, float, bool]

@@ -12,11 +12,33 @@ Sign conventions of the paper: MG powers + = generator, battery + = charging.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, NamedTuple, Protocol
 
 from hev_em.model.battery import Battery
 from hev_em.model.demand import Demand
 from hev_em.model.params import VehicleParams
+
+#: Commands closer than this to a bound are taken as on it (rounding, not a clamp).
+BOUND_TOL_W = 1e-6
+
+
+@dataclass(frozen=True, slots=True)
+class PowerFlow:
+    """Every power of one step, as the plant applies it (SI units)."""
+
+    engine_on: bool
+    omega_ice_radps: float  # 0 when off
+    p_m_w: float  # ICE crankshaft power
+    p_em_w: float  # MG mechanical, + = generator
+    p_e_w: float  # MG electric
+    p_b_w: float  # battery terminals, + = charging
+    p_s_w: float  # internal battery power, dE_s/dt
+    p_brake_w: float  # dissipated in the friction brakes (>= 0)
+    p_slip_w: float  # dissipated in the slipping clutch (>= 0)
+    fuel_rate_gps: float
+    p_em1_w: float = 0.0  # two-MG topologies: MG1 (S/P-HEV) or generator (S-HEV)
+    p_em2_w: float = 0.0  # two-MG topologies: MG2 (S/P-HEV) or traction motor (S-HEV)
 
 
 class Actuators(NamedTuple):

@@ -13,11 +13,11 @@ from builtin_interfaces.msg import Time
 
 from hev_em.model.battery import Battery
 from hev_em.model.demand import Demand
-from hev_em.model.parallel_hybrid import PowerFlow
+from hev_em.model.topology import PowerFlow
+from hev_em.sim.plant import PlantStep
 from hev_em.strategy.controller import Command
 from hev_em.strategy.modes import Mode
 from hev_em_msgs.msg import DriveDemand, EmCommand, PlantState, StorageState
-from hev_em_sim.plant import PlantStep
 
 _NS_PER_S = 1_000_000_000
 

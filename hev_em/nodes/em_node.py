@@ -34,7 +34,6 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from hev_em.analysis.scenarios import STRATEGIES, make_strategy
 from hev_em.model.demand import Demand
 from hev_em.nodes import convert, topics
 from hev_em.nodes.node_params import (
@@ -46,6 +45,7 @@ from hev_em.nodes.node_params import (
 )
 from hev_em.strategy.controller import Command
 from hev_em.strategy.ecms import safe_decision
+from hev_em.strategy.factory import STRATEGIES, make_strategy
 from hev_em.strategy.lambda_control import PiLambda
 from hev_em.strategy.modes import Mode, ModeSet
 from hev_em_msgs.msg import DriveDemand, EmCommand, StorageState

@@ -12,12 +12,12 @@ import pytest
 
 from hev_em.analysis.compare import compare_bag, demand_from_bag
 from hev_em.analysis.recording import record_run
-from hev_em.analysis.scenarios import make_strategy
 from hev_em.bag import BagReader, BagWriter
 from hev_em.dp import solve_dp
 from hev_em.model.demand import DemandSeries
 from hev_em.model.parallel_hybrid import ParallelHybrid
-from hev_em_sim.runner import simulate
+from hev_em.sim.simulate import simulate
+from hev_em.strategy.factory import make_strategy
 
 
 @pytest.fixture(scope="module")

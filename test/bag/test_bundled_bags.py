@@ -11,12 +11,12 @@ from pathlib import Path
 import pytest
 
 from hev_em.analysis.compare import compare_bag
-from hev_em.analysis.scenarios import make_strategy
 from hev_em.bag import BagReader
 from hev_em.cycles import bundled_cycle_names, load_cycle
 from hev_em.model.demand import DemandSeries
 from hev_em.model.parallel_hybrid import ParallelHybrid
-from hev_em_sim.runner import simulate
+from hev_em.sim.simulate import simulate
+from hev_em.strategy.factory import make_strategy
 
 BAGS = Path(__file__).resolve().parents[2] / "bags"
 REGEN = "regenerate with: source env.sh && python tools/make_bags.py"

@@ -18,8 +18,8 @@ from hev_em.dp.reference import reference_value
 from hev_em.model.demand import DemandSeries, demand_series
 from hev_em.model.parallel_hybrid import ParallelHybrid
 from hev_em.model.params import default_vehicle_path, load_vehicle
+from hev_em.sim.plant import Plant
 from hev_em.strategy.modes import ModeSet
-from hev_em_sim.plant import Plant
 
 
 @pytest.fixture(scope="module")

@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hev_em.analysis.run import Run
-from hev_em.analysis.scenarios import make_strategy
 from hev_em.cycles import load_cycle
 from hev_em.model.demand import DemandSeries, demand_series
 from hev_em.model.parallel_hybrid import ParallelHybrid
 from hev_em.model.params import VehicleParams
-from hev_em_sim.runner import simulate
+from hev_em.sim.run import Run
+from hev_em.sim.simulate import simulate
+from hev_em.strategy.factory import make_strategy
 
 
 @pytest.fixture(scope="module", params=["baseline", "ecms", "ecms-pi"])

@@ -13,12 +13,12 @@ import numpy as np
 import pytest
 from rclpy.parameter import Parameter
 
-from hev_em.analysis.scenarios import make_strategy
 from hev_em.cycles import load_cycle
 from hev_em.model.demand import demand_series
 from hev_em.model.parallel_hybrid import ParallelHybrid
+from hev_em.sim.simulate import simulate
+from hev_em.strategy.factory import make_strategy
 from hev_em.strategy.modes import ModeSet
-from hev_em_sim.runner import simulate
 
 REL_TOL = 1e-9
 

@@ -11,11 +11,11 @@ from typing import Any
 
 from rclpy.node import Node
 
-from hev_em.analysis.scenarios import make_strategy
 from hev_em.model.parallel_hybrid import ParallelHybrid
 from hev_em.nodes import topics
+from hev_em.sim.simulate import simulate
+from hev_em.strategy.factory import make_strategy
 from hev_em_msgs.msg import DriveDemand, PlantState
-from hev_em_sim.runner import simulate
 
 REL_TOL = 1e-9
 

@@ -9,10 +9,10 @@ import pytest
 
 from hev_em.model.parallel_hybrid import ParallelHybrid
 from hev_em.nodes import convert
+from hev_em.sim.plant import Plant
 from hev_em.strategy.controller import Command
 from hev_em.strategy.modes import Mode
 from hev_em_msgs.msg import EmCommand, StorageState
-from hev_em_sim.plant import Plant
 
 
 def _bits(x: float) -> bytes:

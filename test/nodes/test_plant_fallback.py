@@ -13,8 +13,8 @@ from hev_em.cycles import load_cycle
 from hev_em.model.demand import demand_series
 from hev_em.model.parallel_hybrid import ParallelHybrid
 from hev_em.nodes import topics
+from hev_em.sim.plant import Plant
 from hev_em_msgs.msg import DriveDemand, EmCommand, PlantState
-from hev_em_sim.plant import Plant
 
 
 def _plant(context: Any, cycle: str, **extra: Any) -> Any:

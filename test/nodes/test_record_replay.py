@@ -18,7 +18,7 @@ from hev_em_msgs.msg import EmCommand
 def test_bringup_records_every_step_in_sim_time(
     rclpy_context: Any, short_cycle_csv: Path, tmp_path: Path
 ) -> None:
-    from hev_em.nodes.bringup import run_closed_loop
+    from hev_em_sim.bringup import run_closed_loop
 
     bag = tmp_path / "run"
     result = run_closed_loop(rclpy_context, cycle=str(short_cycle_csv), record=str(bag))
@@ -61,9 +61,9 @@ def test_logger_process_closes_the_bag_on_sigint(
 def test_replayed_demand_stream_gives_the_recorded_commands(
     rclpy_context: Any, executor: Any, spin_until: Any, short_cycle_csv: Path, tmp_path: Path
 ) -> None:
-    from hev_em.nodes.bringup import run_closed_loop
     from hev_em.nodes.em_node import EmNode
     from hev_em_sim.bag_player_node import BagPlayerNode
+    from hev_em_sim.bringup import run_closed_loop
 
     bag = tmp_path / "source"
     run_closed_loop(rclpy_context, cycle=str(short_cycle_csv), record=str(bag))

@@ -8,15 +8,15 @@ import numpy as np
 import pytest
 
 from hev_em.analysis.lambda_search import LambdaSearch, find_lambda
-from hev_em.analysis.run import Run
-from hev_em.analysis.scenarios import make_strategy
 from hev_em.cycles import load_cycle
 from hev_em.dp import solve_dp
 from hev_em.model.demand import DemandSeries, demand_series
 from hev_em.model.factory import make_topology
 from hev_em.model.params import VehicleParams, load_vehicle
 from hev_em.model.series_hybrid import SeriesHybrid
-from hev_em_sim.runner import simulate
+from hev_em.sim.run import Run
+from hev_em.sim.simulate import simulate
+from hev_em.strategy.factory import make_strategy
 
 CYCLES = ("nedc", "wltc3b", "ftp75")
 #: Charge-sustaining band of the PI lambda (71): |SOE(t_e) - SOE_ref| <= 2 % SOE.

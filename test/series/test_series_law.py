@@ -10,10 +10,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hev_em.model.demand import Demand
-from hev_em.model.parallel_hybrid import PowerFlow
 from hev_em.model.params import load_vehicle
 from hev_em.model.series_hybrid import SeriesHybrid
-from hev_em.model.topology import Actuators
+from hev_em.model.topology import Actuators, PowerFlow
 from hev_em.strategy.ecms import EcmsLaw
 from hev_em.strategy.modes import Mode, ModeSet
 
@@ -239,7 +238,7 @@ def test_safe_command_and_demand_beyond_the_motor() -> None:
 
 
 def test_plant_falls_back_to_the_safe_command() -> None:
-    from hev_em_sim.plant import Plant
+    from hev_em.sim.plant import Plant
 
     d = make_demand(20.0, 1000.0, 300.0)
     plant = Plant(MODEL, soe0=VEHICLE.battery.soe_min)

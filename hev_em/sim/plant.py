@@ -11,8 +11,7 @@ import math
 from dataclasses import dataclass
 
 from hev_em.model.demand import Demand
-from hev_em.model.parallel_hybrid import PowerFlow
-from hev_em.model.topology import Actuators, Topology
+from hev_em.model.topology import Actuators, PowerFlow, Topology
 from hev_em.strategy.modes import Mode, classify
 
 

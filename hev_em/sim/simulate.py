@@ -9,11 +9,11 @@ from typing import Any
 
 import numpy as np
 
-from hev_em.analysis.run import COLUMNS, Run
 from hev_em.model.demand import DemandSeries
 from hev_em.model.topology import Topology
+from hev_em.sim.plant import Plant
+from hev_em.sim.run import COLUMNS, Run
 from hev_em.strategy.controller import Strategy
-from hev_em_sim.plant import Plant
 
 
 def simulate(
