@@ -1,9 +1,32 @@
 """hev_em: supervisory energy management for hybrid electric vehicles (Kessels et al. 2008).
 
-The core (model, strategy, dp, cycles, bag, analysis) imports no ROS; the ROS nodes live in
-:mod:`hev_em.nodes` and the plant simulator in :mod:`hev_em_sim`.
+The public API is :mod:`hev_em.api`, re-exported here (``hev_em.load_vehicle``,
+``hev_em.load_cycle``, ``hev_em.simulate``, ``hev_em.solve_dp``). The layers below it import
+no ROS; the ROS nodes live in :mod:`hev_em.nodes` and :mod:`hev_em_sim` (README.md,
+"Architecture").
 """
 
 __version__ = "0.1.0"
 
-__all__ = ["__version__"]
+from hev_em.api import (
+    Cycle,
+    DpResult,
+    Run,
+    VehicleParams,
+    load_cycle,
+    load_vehicle,
+    simulate,
+    solve_dp,
+)
+
+__all__ = [
+    "Cycle",
+    "DpResult",
+    "Run",
+    "VehicleParams",
+    "__version__",
+    "load_cycle",
+    "load_vehicle",
+    "simulate",
+    "solve_dp",
+]

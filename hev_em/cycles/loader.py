@@ -1,6 +1,6 @@
 """Load drive cycles: the bundled ones by name, or the user's from a CSV file.
 
-CSV format (the `hev-em` CLI convention, docs in DESIGN.md):
+CSV format (the `hev-em` CLI convention, README.md "Offline use"):
 
 * UTF-8, an optional byte-order mark, a header row, then one row per sample.
 * Columns, in any order: ``time_s`` and ``speed_mps`` (required), ``grade`` (rise/run,

@@ -14,6 +14,7 @@ import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 from hev_em.dp.backward import Backward
 from hev_em.dp.grid import floor_snapped
@@ -23,6 +24,8 @@ from hev_em.model.topology import Topology
 from hev_em.strategy.controller import Command
 from hev_em.strategy.ecms import EcmsLaw
 from hev_em.strategy.modes import ModeSet, classify
+
+FloatArray = npt.NDArray[np.float64]
 
 #: Relative cost slack under which two decisions tie (then the smaller |P_s| wins).
 TIE_REL = 1e-12
@@ -57,6 +60,18 @@ class DpPolicy:
         b = min(g.n_valid(k1) - 1, floor_snapped(g.position(k1, e_hi_j)))
         return a, b
 
+    def _landings(
+        self, k: int, e_s_j: float, dt: float, interval: tuple[float, float]
+    ) -> tuple[int, int, FloatArray] | None:
+        """Nodes a..b of stage k+1 reachable with P_s in `interval`, and the P_s landing on each."""
+        lo, hi = interval
+        a, b = self._landing_nodes(k + 1, e_s_j + lo * dt, e_s_j + hi * dt)
+        if a > b:
+            return None
+        j = np.arange(a, b + 1)
+        p = np.minimum(np.maximum((self.bw.grid.energy_j(k + 1, j) - e_s_j) / dt, lo), hi)
+        return a, b, p
+
     def step(self, d: Demand, e_s_j: float) -> Command:
         """Best decision at the true E_s: exact stage fuel + V_{k+1} (rounded-down landing)."""
         k = d.step
@@ -66,22 +81,14 @@ class DpPolicy:
         rows, base = self.bw.rows[k + 1], float(self.bw.base_g[k + 1])
         best: tuple[float, float, bool, float, int] | None = None  # value, |P_s|, S, P_s, node
         interval = self.law.engine_on_interval_w(d, e_s_j) if st.on_p_s_w is not None else None
-        if interval is not None:
-            lo, hi = interval
-            a, b = self._landing_nodes(k + 1, e_s_j + lo * dt, e_s_j + hi * dt)
-            if a <= b:
-                j = np.arange(a, b + 1)
-                p = np.minimum(np.maximum((g.energy_j(k + 1, j) - e_s_j) / dt, lo), hi)
-                val = st.on_fuel_at(p) * dt + (rows[a : b + 1].astype(np.float64) + base)
-                best = _pick(val, p, True, a, best)
+        if interval is not None and (cand := self._landings(k, e_s_j, dt, interval)) is not None:
+            a, b, p = cand
+            val = st.on_fuel_at(p) * dt + (rows[a : b + 1].astype(np.float64) + base)
+            best = _pick(val, p, True, a, best)
         off = self._engine_off_interval(d, e_s_j) if st.off_p_s_w is not None else None
-        if off is not None:
-            lo, hi = off
-            a, b = self._landing_nodes(k + 1, e_s_j + lo * dt, e_s_j + hi * dt)
-            if a <= b:
-                j = np.arange(a, b + 1)
-                p = np.minimum(np.maximum((g.energy_j(k + 1, j) - e_s_j) / dt, lo), hi)
-                best = _pick(rows[a : b + 1].astype(np.float64) + base, p, False, a, best)
+        if off is not None and (cand := self._landings(k, e_s_j, dt, off)) is not None:
+            a, b, p = cand
+            best = _pick(rows[a : b + 1].astype(np.float64) + base, p, False, a, best)
         if best is None or not math.isfinite(best[0]):
             raise RuntimeError(
                 f"DP forward pass: no feasible decision at step {k} from E_s = {e_s_j:.3f} J "

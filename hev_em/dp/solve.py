@@ -14,19 +14,15 @@ import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 
-from hev_em.cycles import Cycle, load_cycle
 from hev_em.dp.backward import Backward, DpInfeasibleError, solve_backward
 from hev_em.dp.forward import DpPolicy
 from hev_em.dp.grid import Grid, make_grid
 from hev_em.dp.stages import Stage, build_stages
-from hev_em.model.demand import DemandSeries, demand_series
-from hev_em.model.factory import make_topology
-from hev_em.model.params import VehicleParams, default_vehicle_path, load_vehicle
+from hev_em.model.demand import DemandSeries
 from hev_em.model.topology import Topology
 from hev_em.sim.run import Run
 from hev_em.sim.simulate import simulate
@@ -173,21 +169,6 @@ def _forward_run(model: Topology, demand: DemandSeries, policy: DpPolicy, e0: fl
     return simulate(model, demand, policy, soe0=e0 / model.battery.e_cap_j)
 
 
-def dp_cycle(
-    cycle: str | Path | Cycle,
-    vehicle: VehicleParams | str | Path | None = None,
-    soe_res: float = DEFAULT_SOE_RES,
-    **kwargs: Any,
-) -> DpResult:
-    """solve_dp for a bundled cycle name, a cycle CSV or a Cycle (default vehicle if None)."""
-    if vehicle is None:
-        vehicle = default_vehicle_path()
-    params = vehicle if isinstance(vehicle, VehicleParams) else load_vehicle(vehicle)
-    cyc = cycle if isinstance(cycle, Cycle) else load_cycle(cycle)
-    model = make_topology(params)
-    return solve_dp(model, demand_series(params, cyc), soe_res, **kwargs)
-
-
 @contextmanager
 def _progress_bar(total: int, show: bool, desc: str) -> Iterator[Callable[[int], None] | None]:
     """A tqdm bar ticked once per stage (backward, then forward), or nothing."""
@@ -220,6 +201,5 @@ __all__ = [
     "DpInfeasibleError",
     "DpResult",
     "Stage",
-    "dp_cycle",
     "solve_dp",
 ]

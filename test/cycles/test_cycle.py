@@ -9,8 +9,8 @@ import pytest
 
 from hev_em.cycles import Cycle, CycleError, bundled_cycle_names, load_cycle
 
-#: DESIGN.md, "Data that must stay true": duration s, distance km, top speed km/h or None.
-DESIGN_FIGURES: dict[str, tuple[float, float, float | None]] = {
+#: The published figures (hev_em/cycles/data/SOURCES.md): duration s, distance km, top km/h or None.
+PUBLISHED_FIGURES: dict[str, tuple[float, float, float | None]] = {
     "nedc": (1180.0, 11.01, 120.0),
     "wltc3b": (1800.0, 23.27, 131.3),
     "udds": (1369.0, 11.99, None),
@@ -37,9 +37,9 @@ def test_bundled_names_are_the_cli_convention() -> None:
     assert bundled_cycle_names() == ("nedc", "wltc3b", "udds", "ftp75", "hwfet", "us06")
 
 
-@pytest.mark.parametrize("name", sorted(DESIGN_FIGURES))
+@pytest.mark.parametrize("name", sorted(PUBLISHED_FIGURES))
 def test_bundled_cycle_matches_design(name: str) -> None:
-    duration_s, distance_km, top_kmh = DESIGN_FIGURES[name]
+    duration_s, distance_km, top_kmh = PUBLISHED_FIGURES[name]
     cycle = load_cycle(name)
     assert cycle.name == name
     assert cycle.duration_s == duration_s

@@ -9,8 +9,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import hev_em
 from hev_em.cycles import Cycle, load_cycle
-from hev_em.dp import DpInfeasibleError, Stage, build_stages, dp_cycle, solve_dp
+from hev_em.dp import DpInfeasibleError, Stage, build_stages, solve_dp
 from hev_em.dp.backward import solve_backward, stage_moves, window_min
 from hev_em.dp.grid import make_grid
 from hev_em.model.demand import demand_series
@@ -149,7 +150,7 @@ def test_stage_validation() -> None:
 
 def test_idle_cycle_uses_the_cheapest_mix(model: ParallelHybrid) -> None:
     """Idling and back to SOE_ref: engine off drains P_L, engine on recharges it."""
-    r = dp_cycle(_idle_cycle(60), model.vehicle, 1e-4, progress=True)
+    r = hev_em.solve_dp(model.vehicle, _idle_cycle(60), 1e-4, progress=True)
     assert r.soe_end == pytest.approx(0.75, abs=1e-12)
     assert 0.0 < r.fuel_g < 60 * 0.141  # cheaper than idling with the engine on throughout
     assert r.run["engine_on"].sum() < 60
