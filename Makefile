@@ -28,9 +28,9 @@ REQUIREMENTS := $(wildcard $(ROOT)/requirements/*.txt)
 # --symlink-install (setup.py develop), so edits to .py files need no rebuild.
 BUILD_INPUTS := $(ROOT)/package.xml $(ROOT)/setup.py $(ROOT)/setup.cfg $(ROOT)/resource/hev_em \
                 $(shell find $(ROOT)/msg_defs -type f 2>/dev/null) $(wildcard $(ROOT)/config/*.yaml)
-# The pure core: checked by mypy (only the subpackages that hold Python files yet).
+# The pure core (README.md, "Architecture"): checked by mypy.
 CORE_PACKAGES := bag cycles model strategy sim dp analysis
-MYPY_PATHS := $(foreach d,$(CORE_PACKAGES),$(if $(wildcard $(ROOT)/hev_em/$(d)/*.py),hev_em/$(d)))
+MYPY_PATHS := $(addprefix hev_em/,$(CORE_PACKAGES)) hev_em/api.py
 
 COLCON_BUILD = colcon build --paths "$(ROOT)" "$(ROOT)/msg_defs" --symlink-install \
                --cmake-args -DPython3_EXECUTABLE="$(VPY)" -DBUILD_TESTING=OFF
@@ -75,7 +75,7 @@ lint: setup
 	cd "$(ROOT)" && "$(VENV)/bin/ruff" check . && "$(VENV)/bin/ruff" format --check .
 
 typecheck: setup
-	cd "$(ROOT)" && $(if $(MYPY_PATHS),"$(VENV)/bin/mypy" $(MYPY_PATHS),echo "mypy: no core modules yet")
+	cd "$(ROOT)" && "$(VENV)/bin/mypy" $(MYPY_PATHS)
 
 pytest: setup
 	cd "$(ROOT)" && source "$(ROOT)/env.sh" && python -m pytest $(PYTEST_ARGS)

@@ -195,10 +195,10 @@ def cmd_table3(args: argparse.Namespace) -> int:
     md = table3_markdown(table)
     out = _out_dir(args)
     if out is not None:
-        from hev_em.sim.run import _atomic_write
+        from hev_em.sim.run import write_text_atomic
 
-        _atomic_write(out / "table3.md", md)
-        _atomic_write(out / "result.json", json.dumps(_finite({"rows": table}), indent=2) + "\n")
+        write_text_atomic(out / "table3.md", md)
+        write_text_atomic(out / "result.json", json.dumps(_finite({"rows": table}), indent=2) + "\n")
         by = {r.name: r.run for r in rows}
         shown = [by[n] for n in ("Sim3", "Sim4", "Sim2") if n in by]
         for name, r in by.items():
@@ -280,9 +280,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     if out is not None:
-        from hev_em.sim.run import _atomic_write
+        from hev_em.sim.run import write_text_atomic
 
-        _atomic_write(out / "result.json", json.dumps(_finite(obj), indent=2) + "\n")
+        write_text_atomic(out / "result.json", json.dumps(_finite(obj), indent=2) + "\n")
     _emit(args, obj, text)
     return 0
 

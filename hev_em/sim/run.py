@@ -129,7 +129,7 @@ class Run:
     def write(self, out_dir: Path) -> None:
         """result.json and timeseries.csv, each written whole or not at all."""
         out_dir.mkdir(parents=True, exist_ok=True)
-        _atomic_write(out_dir / "result.json", json.dumps(self.summary(), indent=2) + "\n")
+        write_text_atomic(out_dir / "result.json", json.dumps(self.summary(), indent=2) + "\n")
         tmp = out_dir / ".timeseries.csv.tmp"
         cols = [c for c in COLUMNS if c in self.signals]
         with tmp.open("w", newline="") as fh:
@@ -143,7 +143,8 @@ class Run:
         tmp.replace(out_dir / "timeseries.csv")
 
 
-def _atomic_write(path: Path, text: str) -> None:
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write through a temporary name and rename, so no reader sees a half-written file."""
     tmp = path.with_name(f".{path.name}.tmp")
     tmp.write_text(text, encoding="utf-8")
     tmp.replace(path)
