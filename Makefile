@@ -29,7 +29,7 @@ REQUIREMENTS := $(wildcard $(ROOT)/requirements/*.txt)
 BUILD_INPUTS := $(ROOT)/package.xml $(ROOT)/setup.py $(ROOT)/setup.cfg $(ROOT)/resource/hev_em \
                 $(shell find $(ROOT)/msg_defs -type f 2>/dev/null) $(wildcard $(ROOT)/config/*.yaml)
 # The pure core: checked by mypy (only the subpackages that hold Python files yet).
-CORE_PACKAGES := bag cycles model strategy sim dp analysis
+CORE_PACKAGES := bag cycles model strategy sim messages dp analysis
 MYPY_PATHS := $(foreach d,$(CORE_PACKAGES),$(if $(wildcard $(ROOT)/hev_em/$(d)/*.py),hev_em/$(d)))
 
 COLCON_BUILD = colcon build --paths "$(ROOT)" "$(ROOT)/msg_defs" --symlink-install \

@@ -14,30 +14,23 @@ from typing import Any
 import numpy as np
 
 from hev_em.bag import BagError, BagReader
+from hev_em.messages import fields, topics
 from hev_em.model.demand import DemandSeries
 from hev_em.model.factory import make_topology
 from hev_em.model.params import default_vehicle_path, load_vehicle
 from hev_em.model.topology import Topology
 from hev_em.sim.run import Run
 
-DEMAND = "/hev/drive_demand"
-PLANT = "/hev/plant_state"
-COMMAND = "/hev/em_command"
-BATTERY = "/hev/battery"
+DEMAND = topics.DRIVE_DEMAND
+PLANT = topics.PLANT_STATE
+COMMAND = topics.EM_COMMAND
+BATTERY = topics.BATTERY
 
-_DEMAND_FIELDS = (
-    "step",
-    "speed_mps",
-    "accel_mps2",
-    "grade",
-    "gear",
-    "omega_d_radps",
-    "tau_d_nm",
-    "p_d_w",
-    "p_l_w",
-    "omega_ice_radps",
-    "dt_s",
-    "clutch_slipping",
+#: The DriveDemand fields, as the field table has them (step first).
+_DEMAND_FIELDS = fields.DEMAND.names
+#: The PlantState fields a Run has a signal for (all but the text and the distance).
+_PLANT_FIELDS = tuple(
+    n for n in fields.PLANT.names if n not in fields.PLANT.names_of(fields.STR) + ("distance_m",)
 )
 
 
@@ -73,43 +66,17 @@ def demand_from_bag(reader: BagReader, name: str) -> DemandSeries:
     dt = a["dt_s"].astype(np.float64)
     t = np.concatenate([[0.0], np.cumsum(dt)[:-1]])
     v = a["speed_mps"].astype(np.float64)
-    return DemandSeries(
-        name,
-        t,
-        dt,
-        v,
-        a["accel_mps2"].astype(np.float64),
-        a["grade"].astype(np.float64),
-        a["gear"].astype(np.int64),
-        a["omega_d_radps"].astype(np.float64),
-        a["tau_d_nm"].astype(np.float64),
-        a["p_d_w"].astype(np.float64),
-        a["p_l_w"].astype(np.float64),
-        a["omega_ice_radps"].astype(np.float64),
-        a["clutch_slipping"].astype(np.bool_),
-        float(np.sum(v * dt)),
-    )
+    dtypes = {fields.INT: np.int64, fields.BOOL: np.bool_}
+    series: dict[str, Any] = {
+        fields.DEMAND.core_name(n): a[n].astype(dtypes.get(kind, np.float64))
+        for n, _, kind in fields.DEMAND.table
+        if n != "step"
+    }
+    return DemandSeries(cycle_name=name, t_s=t, distance_m=float(np.sum(v * dt)), **series)
 
 
-_PLANT_FIELDS = (
-    "step",
-    "t_s",
-    "fuel_rate_gps",
-    "fuel_total_g",
-    "p_m_w",
-    "p_em_w",
-    "p_e_w",
-    "p_b_w",
-    "p_s_w",
-    "p_brake_w",
-    "soe",
-    "e_s_j",
-    "omega_ice_radps",
-    "engine_on",
-    "mode",
-    "command_clamped",
-    "fallback_used",
-)
+#: The Run signals taken from PlantState, as the field table names them in the core.
+_PLANT_SIGNALS = tuple(fields.PLANT.core_name(n) for n in _PLANT_FIELDS[2:])
 
 
 def run_from_bag(
@@ -123,7 +90,7 @@ def run_from_bag(
         idx = c["step"].astype(np.int64)
         ok = idx < demand.n_steps
         lam[idx[ok]] = c["lambda_gpj"][ok]
-    f = {k: v.astype(np.float64) for k, v in p.items()}
+    f = {fields.PLANT.core_name(k): v.astype(np.float64) for k, v in p.items()}
     signals = {
         "step": f["step"],
         "t_s": f["t_s"],
@@ -131,22 +98,8 @@ def run_from_bag(
         "a_mps2": demand.accel_mps2,
         "gear": demand.gear.astype(np.float64),
         "p_d_w": demand.p_d_w,
-        "p_em_w": f["p_em_w"],
-        "p_m_w": f["p_m_w"],
-        "p_e_w": f["p_e_w"],
-        "p_b_w": f["p_b_w"],
-        "p_s_w": f["p_s_w"],
-        "p_brake_w": f["p_brake_w"],
-        "omega_ice_radps": f["omega_ice_radps"],
-        "soe": f["soe"],
-        "e_s_j": f["e_s_j"],
-        "engine_on": f["engine_on"],
-        "mode": f["mode"],
-        "fuel_rate_gps": f["fuel_rate_gps"],
-        "fuel_total_g": f["fuel_total_g"],
+        **{k: f[k] for k in _PLANT_SIGNALS},
         "lambda_gpj": lam,
-        "clamped": f["command_clamped"],
-        "fallback": f["fallback_used"],
     }
     v = model.vehicle
     return Run(

@@ -1,39 +1,77 @@
-"""Topic names and QoS of the hev_em graph, shared by every node, the logger and the tests.
+"""The graph's topics for rclpy: names, message classes and QoS profiles.
 
-/hev topics are reliable, keep-last 100 and transient-local: a lockstep run must not lose a
-message, and a sample published in the instant before discovery has matched both ends
-(say em_node's first command) still reaches a transient-local reader when it matches. A
-transient-local writer also serves volatile readers, so ordinary subscribers (ros2 topic echo,
-a recorder) work unchanged. /clock follows the ROS convention (best effort, depth 1), as
-rclpy's TimeSource subscribes to it.
+The table itself (name, type, QoS as plain data) is hev_em.messages.topics; this module
+resolves its types to generated message classes and its QoS to rclpy profiles.
 """
 
 from __future__ import annotations
 
+import importlib
+from typing import Any
+
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-DRIVE_DEMAND = "/hev/drive_demand"
-BATTERY = "/hev/battery"
-EM_COMMAND = "/hev/em_command"
-PLANT_STATE = "/hev/plant_state"
-CLOCK = "/clock"
-DIAGNOSTICS = "/diagnostics"
-
-#: Depth of the /hev queues: far more than the one message a lockstep step has in flight.
-HEV_DEPTH = 100
-
-HEV_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=HEV_DEPTH,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+from hev_em.messages.topics import (
+    BATTERY,
+    CLOCK,
+    DIAGNOSTICS,
+    DRIVE_DEMAND,
+    EM_COMMAND,
+    GRAPH,
+    HEV_DEPTH,
+    PLANT_STATE,
+    Qos,
 )
 
-CLOCK_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT
-)
+__all__ = [
+    "BATTERY",
+    "CLOCK",
+    "CLOCK_QOS",
+    "DIAGNOSTICS",
+    "DIAGNOSTICS_QOS",
+    "DRIVE_DEMAND",
+    "EM_COMMAND",
+    "GRAPH",
+    "HEV_DEPTH",
+    "HEV_QOS",
+    "PLANT_STATE",
+    "message_class",
+    "publisher",
+    "qos_profile",
+    "subscription",
+]
 
-#: /diagnostics as diagnostic_updater offers it: reliable, volatile.
-DIAGNOSTICS_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE
-)
+
+def qos_profile(qos: Qos) -> QoSProfile:
+    """The rclpy profile of a table QoS."""
+    return QoSProfile(
+        history=HistoryPolicy[qos.history.upper()],
+        depth=qos.depth,
+        reliability=ReliabilityPolicy[qos.reliability.upper()],
+        durability=DurabilityPolicy[qos.durability.upper()],
+    )
+
+
+def message_class(type_name: str) -> type:
+    """The generated class of ``pkg/msg/Type``; ImportError or AttributeError if missing."""
+    pkg, _, name = type_name.replace("/msg/", "/").partition("/")
+    return getattr(importlib.import_module(f"{pkg}.msg"), name)
+
+
+HEV_QOS = qos_profile(GRAPH[DRIVE_DEMAND].qos)
+CLOCK_QOS = qos_profile(GRAPH[CLOCK].qos)
+DIAGNOSTICS_QOS = qos_profile(GRAPH[DIAGNOSTICS].qos)
+
+
+def publisher(node: Any, topic: str) -> Any:
+    """A publisher of a graph topic, with the table's type and QoS."""
+    t = GRAPH[topic]
+    return node.create_publisher(message_class(t.type), topic, qos_profile(t.qos))
+
+
+def subscription(node: Any, topic: str, callback: Any, *, raw: bool = False) -> Any:
+    """A subscription to a graph topic, with the table's type and QoS."""
+    t = GRAPH[topic]
+    return node.create_subscription(
+        message_class(t.type), topic, callback, qos_profile(t.qos), raw=raw
+    )
