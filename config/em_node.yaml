@@ -1,12 +1,14 @@
-# em_node parameters (ROS 2 parameter file):  em_node --ros-args --params-file config/em_node.yaml
+# em_node parameters (ROS 2 parameter file), generated from the node's
+# parameter table by `python -m hev_em_sim.node_files`: do not edit by hand.
+#   em_node --ros-args --params-file config/em_node.yaml
 # Every value is checked at start; a bad one stops the node with a one-line error (exit code 2).
 em_node:
   ros__parameters:
-    vehicle: ""                 # vehicle YAML; "" = the bundled config/p_hev_midsize.yaml
-    strategy: "ecms-pi"         # baseline | ecms (constant lambda) | ecms-pi (PI lambda, eq. 71)
-    lambda_gpj: 7.0e-5          # constant lambda of 'ecms' [g/J], 0..1e-3 (vehicle's lambda0_gpj)
-    modes: "all"                # modes the law may use: all | none | a list such as "MA,C"
-    k_p_gpj: 2.0e-4             # PI gain K_P [g/J per unit SOE error], 0..1e-2; settable at run time
-    k_i_gpjs: 1.0e-7            # PI gain K_I [g/J per unit SOE error and s], 0..1e-4; settable at run time
-    stale_timeout_s: 2.0        # warn (log + /diagnostics) after this long without a demand [s]
-    diagnostics_period_s: 1.0   # period of /diagnostics [s]
+    vehicle: ""                   # vehicle YAML file; '' = the bundled config/p_hev_midsize.yaml
+    strategy: "ecms-pi"           # the energy-management law; baseline | ecms | ecms-pi
+    lambda_gpj: 7.0e-5            # constant lambda of 'ecms' [g/J]; 0..0.001; default: the vehicle's strategy.lambda0_gpj
+    modes: "all"                  # modes the law may use: all | none | a list such as 'MA,C'
+    k_p_gpj: 0.0002               # PI gain K_P of ecms-pi [g/J per unit SOE error]; 0..0.01; default: the vehicle's strategy.k_p_gpj; settable at run time
+    k_i_gpjs: 1.0e-7              # PI gain K_I of ecms-pi [g/J per unit SOE error and s]; 0..0.0001; default: the vehicle's strategy.k_i_gpjs; settable at run time
+    stale_timeout_s: 2.0          # warn (log and /diagnostics) if no demand arrives for this long once demands came [s]; 0.01..3600
+    diagnostics_period_s: 1.0     # period of /diagnostics [s]; 0.01..60

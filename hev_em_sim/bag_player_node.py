@@ -6,20 +6,11 @@ and /clock, replay the plant's side of a recording, so em_node can be driven by 
 demand stream; a bag written by mcap_logger_node (sim-time log times) replays at
 ``rate`` simulated seconds per wall second.
 
-Parameters (read-only):
-  path             the bag: a .mcap file or a bag directory
-  topics           topics to replay; ['all'] = every topic in the bag
-  rate             log-time seconds per wall second (> 0)
-  min_subscribers  readers of the first replayed topic to wait for before starting
-  start_timeout_s  longest wait for them [s]
-  exit_at_end      the executable exits after the last message
 Nothing spins: a one-shot wall timer is re-armed for the next message due.
 """
 
 from __future__ import annotations
 
-import argparse
-import importlib
 import sys
 import time
 from collections.abc import Sequence
@@ -31,41 +22,46 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 
+from hev_em.bag import BagError, BagReader, SchemaError, parse_qos_profiles, schema_text
+from hev_em.bag.schema import parse_schema_text
 from hev_em.nodes import topics
-from hev_em.nodes.node_params import NodeConfigError, declare, node_main
+from hev_em.nodes.node_params import NodeConfigError, declare_params, node_main
+from hev_em.nodes.param_table import Param, ParamTable
 
 NODE_NAME = "bag_player_node"
-DEFAULT_TOPICS = [topics.DRIVE_DEMAND, topics.BATTERY, topics.CLOCK]
-_GRAPH_QOS = {
-    topics.DRIVE_DEMAND: topics.HEV_QOS,
-    topics.BATTERY: topics.HEV_QOS,
-    topics.EM_COMMAND: topics.HEV_QOS,
-    topics.PLANT_STATE: topics.HEV_QOS,
-    topics.CLOCK: topics.CLOCK_QOS,
-    topics.DIAGNOSTICS: topics.DIAGNOSTICS_QOS,
-}
 _POLL_S = 0.02
 
-
-def build_parser() -> argparse.ArgumentParser:
-    """Return the argument parser of ``bag_player_node`` (only --help; ROS args pass through)."""
-    return argparse.ArgumentParser(
-        prog=NODE_NAME,
-        description=(
-            "Bag player: replays the topics of an MCAP bag (drive cycles, or a recorded "
-            "demand stream into em_node). Parameters: path (required), topics (default "
-            "/hev/drive_demand, /hev/battery, /clock; ['all'] = all), rate, min_subscribers, "
-            "start_timeout_s, exit_at_end (--ros-args -p name:=value)."
+PARAMS = ParamTable(
+    NODE_NAME,
+    "Bag player: replays the topics of an MCAP bag (drive cycles, or a recorded demand "
+    "stream into em_node).",
+    (
+        Param("path", str, "", "the bag: a .mcap file or a bag directory", required=True),
+        Param(
+            "topics",
+            list,
+            [topics.DRIVE_DEMAND, topics.BATTERY, topics.CLOCK],
+            "topics to replay; ['all'] = every topic in the bag",
         ),
-    )
+        Param("rate", float, 1.0, "log-time seconds per wall second", (1e-3, 1e6)),
+        Param(
+            "min_subscribers",
+            int,
+            1,
+            "readers of the first replayed topic to wait for before starting",
+            (0, 100),
+        ),
+        Param("start_timeout_s", float, 10.0, "longest wait for the readers [s]", (0.0, 3600.0)),
+        Param("exit_at_end", bool, True, "exit after the last message"),
+    ),
+)
+__doc__ = PARAMS.docstring(__doc__)
 
 
 def _qos_for(topic: str, offered: str) -> QoSProfile:
     """The graph's QoS for its own topics; otherwise reliability/durability as recorded."""
-    if topic in _GRAPH_QOS:
-        return _GRAPH_QOS[topic]
-    from hev_em.bag import parse_qos_profiles
-
+    if topic in topics.GRAPH:
+        return topics.qos_profile(topics.GRAPH[topic].qos)
     qos = QoSProfile(depth=100)
     profiles = parse_qos_profiles(offered) if offered else []
     if profiles:
@@ -78,9 +74,8 @@ def _qos_for(topic: str, offered: str) -> QoSProfile:
 
 def _message_class(type_name: str) -> type:
     """The generated class of ``pkg/msg/Type`` (the bag's topic type)."""
-    pkg, _, name = type_name.replace("/msg/", "/").partition("/")
     try:
-        return getattr(importlib.import_module(f"{pkg}.msg"), name)
+        return topics.message_class(type_name)
     except (ImportError, AttributeError):
         raise NodeConfigError(
             f"parameter 'topics': message type {type_name} is not installed"
@@ -93,9 +88,6 @@ def _schema_mismatch(reader: Any, type_name: str) -> str:
     The player publishes the bag's CDR bytes as they are: bytes written against another
     definition would not decode at the subscriber (rmw drops them, with no count anywhere).
     """
-    from hev_em.bag import SchemaError, schema_text
-    from hev_em.bag.schema import parse_schema_text
-
     try:
         installed = parse_schema_text(type_name, schema_text(type_name))
     except SchemaError as exc:
@@ -117,20 +109,12 @@ class BagPlayerNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
-        from hev_em.bag import BagError, BagReader
-
-        path = declare(self, "path", "", "the bag: a .mcap file or a bag directory")
-        if not path:
-            raise NodeConfigError("parameter 'path': required (a .mcap file or a bag directory)")
-        wanted = declare(self, "topics", DEFAULT_TOPICS, "topics to replay (['all'] = all)")
-        self.rate = declare(self, "rate", 1.0, "log-time seconds per wall second", (1e-3, 1e6))
-        self.min_subscribers = declare(
-            self, "min_subscribers", 1, "readers of the first topic to wait for", (0, 100)
-        )
-        self.start_timeout_s = declare(
-            self, "start_timeout_s", 10.0, "longest wait for the readers [s]", (0.0, 3600.0)
-        )
-        self.exit_at_end = declare(self, "exit_at_end", True, "exit after the last message")
+        params = declare_params(self, PARAMS)
+        path, wanted = params["path"], params["topics"]
+        self.rate = params["rate"]
+        self.min_subscribers = params["min_subscribers"]
+        self.start_timeout_s = params["start_timeout_s"]
+        self.exit_at_end = params["exit_at_end"]
         try:
             reader = BagReader(path)
             available = reader.topics()
@@ -205,7 +189,7 @@ class BagPlayerNode(Node):
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``bag_player_node``; ROS arguments (``--ros-args ...``) are left for rclpy."""
-    return node_main(NODE_NAME, argv, build_parser(), BagPlayerNode, until_finished=True)
+    return node_main(PARAMS, argv, BagPlayerNode, until_finished=True)
 
 
 if __name__ == "__main__":

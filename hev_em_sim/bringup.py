@@ -16,18 +16,18 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
+from hev_em.nodes.param_table import parser
+
 EXECUTORS = ("single", "multi")
 
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of ``bringup``."""
-    p = argparse.ArgumentParser(
-        prog="bringup",
-        description=(
-            "Bring-up: composes plant_sim_node, em_node and mcap_logger_node in one process "
-            "and runs the closed loop on a drive cycle (lockstep or realtime). ROS arguments "
-            "(--ros-args ...) are passed to rclpy."
-        ),
+    p = parser(
+        "bringup",
+        "Bring-up: composes plant_sim_node, em_node and mcap_logger_node in one process and "
+        "runs the closed loop on a drive cycle (lockstep or realtime). ROS arguments "
+        "(--ros-args ...) are passed to rclpy.",
     )
     p.add_argument("--vehicle", default="", help="vehicle YAML (default: the bundled P-HEV)")
     p.add_argument("--cycle", default="nedc", help="bundled cycle name or CSV path")

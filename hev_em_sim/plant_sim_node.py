@@ -22,7 +22,6 @@ with ``exit_at_end``, the executable exits.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import math
 import sys
@@ -39,15 +38,10 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from hev_em.cycles import CycleError, load_cycle
 from hev_em.model.demand import Demand, demand_series
 from hev_em.nodes import convert, topics
-from hev_em.nodes.node_params import (
-    NodeConfigError,
-    choice,
-    declare,
-    declare_vehicle,
-    node_main,
-)
+from hev_em.nodes.node_params import NodeConfigError, declare_params, node_main
+from hev_em.nodes.param_table import DIAGNOSTICS_PERIOD, VEHICLE, FromVehicle, Param, ParamTable
 from hev_em.sim.plant import Plant, PlantStep
-from hev_em_msgs.msg import DriveDemand, EmCommand, PlantState, StorageState
+from hev_em_msgs.msg import EmCommand
 
 NODE_NAME = "plant_sim_node"
 MODES = ("lockstep", "realtime")
@@ -55,19 +49,62 @@ MODES = ("lockstep", "realtime")
 _MATCH_POLL_S = 0.02
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """Return the argument parser of ``plant_sim_node`` (only --help; ROS args pass through)."""
-    return argparse.ArgumentParser(
-        prog=NODE_NAME,
-        description=(
-            "Plant simulator: steps the hybrid vehicle along a drive cycle, publishes "
-            "/hev/drive_demand, /hev/battery, /hev/plant_state and /clock, and applies the "
-            "/hev/em_command of each step (with a safe fallback if it is missing or invalid). "
-            "Parameters: vehicle, cycle, mode (lockstep|realtime), command_timeout_s, "
-            "rate_factor, start_timeout_s, start_delay_s, min_subscribers, soe0, exit_at_end, "
-            "diagnostics_period_s (--ros-args -p name:=value)."
+PARAMS = ParamTable(
+    NODE_NAME,
+    "Plant simulator: steps the hybrid vehicle along a drive cycle, publishes "
+    "/hev/drive_demand, /hev/battery, /hev/plant_state and /clock, and applies the "
+    "/hev/em_command of each step (with a safe fallback if it is missing or invalid).",
+    (
+        VEHICLE,
+        Param(
+            "cycle",
+            str,
+            "nedc",
+            "bundled name (nedc, wltc3b, udds, ftp75, hwfet, us06), cycle CSV or cycle bag",
         ),
-    )
+        Param("mode", str, "lockstep", "timing of the steps", choices=MODES),
+        Param(
+            "command_timeout_s",
+            float,
+            1.0,
+            "lockstep: wall time to wait for a step's command before the fallback [s]",
+            (1e-4, 3600.0),
+        ),
+        Param(
+            "rate_factor",
+            float,
+            1.0,
+            "realtime: simulated seconds per wall second [-]",
+            (0.01, 1000.0),
+        ),
+        Param(
+            "start_timeout_s",
+            float,
+            10.0,
+            "longest wait for em_node (and other readers) before step 0 [s]",
+            (0.0, 3600.0),
+        ),
+        Param("start_delay_s", float, 0.0, "extra wait once the peers matched [s]", (0.0, 3600.0)),
+        Param(
+            "min_subscribers",
+            int,
+            1,
+            "readers of /hev/drive_demand to wait for before step 0 (2 with a recorder)",
+            (0, 100),
+        ),
+        Param(
+            "soe0", float, FromVehicle("battery.soe0"), "initial state of energy [-]", (0.0, 1.0)
+        ),
+        Param(
+            "exit_at_end",
+            bool,
+            True,
+            "exit when the cycle ends (false: stay alive, e.g. for inspection)",
+        ),
+        DIAGNOSTICS_PERIOD,
+    ),
+)
+__doc__ = PARAMS.docstring(__doc__)
 
 
 class PlantSimNode(Node):
@@ -75,57 +112,22 @@ class PlantSimNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
-        vehicle, self.model = declare_vehicle(self)
-        cycle_name = declare(self, "cycle", "nedc", "bundled cycle name or cycle CSV path")
+        params = declare_params(self, PARAMS)
+        vehicle, self.model = params.vehicle, params.model
+        cycle_name = params["cycle"]
         try:
             cycle = load_cycle(cycle_name)
         except CycleError as exc:
             raise NodeConfigError(f"parameter 'cycle': {exc}") from None
-        self.mode = choice("mode", declare(self, "mode", "lockstep", "lockstep | realtime"), MODES)
-        self.command_timeout_s = declare(
-            self,
-            "command_timeout_s",
-            1.0,
-            "lockstep: wall time to wait for the command of a step before the fallback [s]",
-            (1e-4, 3600.0),
-        )
-        rate_factor = declare(
-            self,
-            "rate_factor",
-            1.0,
-            "realtime: simulated seconds per wall second [-]",
-            (0.01, 1000.0),
-        )
-        self.start_timeout_s = declare(
-            self,
-            "start_timeout_s",
-            10.0,
-            "longest wait for em_node (and other readers) before step 0 [s]",
-            (0.0, 3600.0),
-        )
-        start_delay_s = declare(
-            self, "start_delay_s", 0.0, "extra wait after the peers matched [s]", (0.0, 3600.0)
-        )
-        self.min_subscribers = declare(
-            self,
-            "min_subscribers",
-            1,
-            "readers of /hev/drive_demand to wait for before step 0",
-            (0, 100),
-        )
-        soe0 = declare(
-            self,
-            "soe0",
-            vehicle.battery.soe0,
-            "initial state of energy [-] (default vehicle's)",
-            (0.0, 1.0),
-        )
-        self.exit_at_end = declare(
-            self, "exit_at_end", True, "the executable exits when the cycle ends"
-        )
-        diag_period_s = declare(
-            self, "diagnostics_period_s", 1.0, "period of /diagnostics [s]", (0.01, 60.0)
-        )
+        self.mode = params["mode"]
+        self.command_timeout_s = params["command_timeout_s"]
+        rate_factor = params["rate_factor"]
+        self.start_timeout_s = params["start_timeout_s"]
+        start_delay_s = params["start_delay_s"]
+        self.min_subscribers = params["min_subscribers"]
+        soe0 = params["soe0"]
+        self.exit_at_end = params["exit_at_end"]
+        diag_period_s = params["diagnostics_period_s"]
 
         try:
             self.demand = demand_series(vehicle, cycle)
@@ -147,16 +149,12 @@ class PlantSimNode(Node):
         self._t_wall0 = 0.0
         self.loop_wall_s = math.nan
 
-        self._clock_pub = self.create_publisher(ClockMsg, topics.CLOCK, topics.CLOCK_QOS)
-        self._battery_pub = self.create_publisher(StorageState, topics.BATTERY, topics.HEV_QOS)
-        self._demand_pub = self.create_publisher(DriveDemand, topics.DRIVE_DEMAND, topics.HEV_QOS)
-        self._state_pub = self.create_publisher(PlantState, topics.PLANT_STATE, topics.HEV_QOS)
-        self._diag_pub = self.create_publisher(
-            DiagnosticArray, topics.DIAGNOSTICS, topics.DIAGNOSTICS_QOS
-        )
-        self._cmd_sub = self.create_subscription(
-            EmCommand, topics.EM_COMMAND, self._on_command, topics.HEV_QOS
-        )
+        self._clock_pub = topics.publisher(self, topics.CLOCK)
+        self._battery_pub = topics.publisher(self, topics.BATTERY)
+        self._demand_pub = topics.publisher(self, topics.DRIVE_DEMAND)
+        self._state_pub = topics.publisher(self, topics.PLANT_STATE)
+        self._diag_pub = topics.publisher(self, topics.DIAGNOSTICS)
+        self._cmd_sub = topics.subscription(self, topics.EM_COMMAND, self._on_command)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._steady = steady
         self._timeout = self.create_timer(
@@ -354,7 +352,7 @@ class PlantSimNode(Node):
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``plant_sim_node``; ROS arguments (``--ros-args ...``) are left for rclpy."""
-    return node_main(NODE_NAME, argv, build_parser(), PlantSimNode, until_finished=True)
+    return node_main(PARAMS, argv, PlantSimNode, until_finished=True)
 
 
 if __name__ == "__main__":

@@ -6,21 +6,10 @@ decision is the core Strategy's, called exactly as the offline runner calls it:
 ``strategy.step(demand, e_s_j)``. A message the law cannot use (non-finite, SOE outside
 [0, 1], a step out of order) gets the safe command (engine on, battery idle) and is counted
 on /diagnostics; the node never raises on input.
-
-Parameters (read-only at run time unless noted):
-  vehicle       vehicle YAML ('' = the bundled P-HEV)
-  strategy      baseline | ecms | ecms-pi
-  lambda_gpj    constant lambda of 'ecms' [g/J] (default: the vehicle's lambda0_gpj)
-  modes         modes the law may use: 'all', 'none' or a list such as 'MA,C'
-  k_p_gpj       PI gain K_P of 'ecms-pi' [g/J per unit SOE]; settable at run time
-  k_i_gpjs      PI gain K_I of 'ecms-pi' [g/J per unit SOE and s]; settable at run time
-  stale_timeout_s      warn when no demand came for this long after demands came [s]
-  diagnostics_period_s period of /diagnostics [s]
 """
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
@@ -36,19 +25,14 @@ from rclpy.parameter import Parameter
 
 from hev_em.model.demand import Demand
 from hev_em.nodes import convert, topics
-from hev_em.nodes.node_params import (
-    NodeConfigError,
-    choice,
-    declare,
-    declare_vehicle,
-    node_main,
-)
+from hev_em.nodes.node_params import NodeConfigError, declare_params, node_main
+from hev_em.nodes.param_table import DIAGNOSTICS_PERIOD, VEHICLE, FromVehicle, Param, ParamTable
 from hev_em.strategy.controller import Command
 from hev_em.strategy.ecms import safe_decision
 from hev_em.strategy.factory import STRATEGIES, make_strategy
 from hev_em.strategy.lambda_control import PiLambda
 from hev_em.strategy.modes import Mode, ModeSet
-from hev_em_msgs.msg import DriveDemand, EmCommand, StorageState
+from hev_em_msgs.msg import DriveDemand, StorageState
 
 #: Largest PI gains accepted (at start and at run time). K_P = 1e-2 g/J turns a 0.01 SOE
 #: error into 1e-4 g/J, more than the vehicle's whole lambda0; K_I = 1e-4 g/(J s) makes the
@@ -56,24 +40,54 @@ from hev_em_msgs.msg import DriveDemand, EmCommand, StorageState
 K_P_MAX_GPJ = 1e-2
 K_I_MAX_GPJS = 1e-4
 LAMBDA_MAX_GPJ = 1e-3  # the vehicle schema's bound on lambda
-GAINS = ("k_p_gpj", "k_i_gpjs")
 #: Keep at most this many StorageStates that wait for their demand.
 _MAX_PENDING = 16
 NODE_NAME = "em_node"
 
-
-def build_parser() -> argparse.ArgumentParser:
-    """Return the argument parser of ``em_node`` (only --help; ROS arguments pass through)."""
-    return argparse.ArgumentParser(
-        prog=NODE_NAME,
-        description=(
-            "Energy-management controller: subscribes to /hev/drive_demand and /hev/battery, "
-            "solves the ECMS law of Kessels et al. 2008 with a PI-adapted lambda each step and "
-            "publishes the set-points on /hev/em_command. Parameters: vehicle, strategy "
-            "(baseline|ecms|ecms-pi), lambda_gpj, modes, k_p_gpj, k_i_gpjs, stale_timeout_s, "
-            "diagnostics_period_s (--ros-args -p name:=value)."
+PARAMS = ParamTable(
+    NODE_NAME,
+    "Energy-management controller: subscribes to /hev/drive_demand and /hev/battery, solves "
+    "the ECMS law of Kessels et al. 2008 with a PI-adapted lambda each step and publishes the "
+    "set-points on /hev/em_command.",
+    (
+        VEHICLE,
+        Param("strategy", str, "ecms-pi", "the energy-management law", choices=STRATEGIES),
+        Param(
+            "lambda_gpj",
+            float,
+            FromVehicle("strategy.lambda0_gpj"),
+            "constant lambda of 'ecms' [g/J]",
+            (0.0, LAMBDA_MAX_GPJ),
         ),
-    )
+        Param("modes", str, "all", "modes the law may use: all | none | a list such as 'MA,C'"),
+        Param(
+            "k_p_gpj",
+            float,
+            FromVehicle("strategy.k_p_gpj"),
+            "PI gain K_P of ecms-pi [g/J per unit SOE error]",
+            (0.0, K_P_MAX_GPJ),
+            dynamic=True,
+        ),
+        Param(
+            "k_i_gpjs",
+            float,
+            FromVehicle("strategy.k_i_gpjs"),
+            "PI gain K_I of ecms-pi [g/J per unit SOE error and s]",
+            (0.0, K_I_MAX_GPJS),
+            dynamic=True,
+        ),
+        Param(
+            "stale_timeout_s",
+            float,
+            2.0,
+            "warn (log and /diagnostics) if no demand arrives for this long once demands came [s]",
+            (0.01, 3600.0),
+        ),
+        DIAGNOSTICS_PERIOD,
+    ),
+)
+__doc__ = PARAMS.docstring(__doc__)
+GAINS = PARAMS.dynamic
 
 
 class EmNode(Node):
@@ -81,51 +95,17 @@ class EmNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
-        vehicle, self.model = declare_vehicle(self)
+        params = declare_params(self, PARAMS)
+        vehicle, self.model = params.vehicle, params.model
         st = vehicle.strategy
-        name = choice(
-            "strategy",
-            declare(self, "strategy", "ecms-pi", "baseline | ecms | ecms-pi"),
-            STRATEGIES,
-        )
-        lam = declare(
-            self,
-            "lambda_gpj",
-            st.lambda0_gpj,
-            "constant lambda of 'ecms' [g/J]; default the vehicle's lambda0_gpj",
-            (0.0, LAMBDA_MAX_GPJ),
-        )
-        modes_text = declare(self, "modes", "all", "'all', 'none' or a list like 'MA,C'")
+        name, lam = params["strategy"], params["lambda_gpj"]
         try:
-            modes = ModeSet.parse(modes_text)
+            modes = ModeSet.parse(params["modes"])
         except ValueError as exc:
             raise NodeConfigError(f"parameter 'modes': {exc}") from None
-        k_p = declare(
-            self,
-            "k_p_gpj",
-            st.k_p_gpj,
-            "PI gain K_P of ecms-pi [g/J per unit SOE error]; settable at run time",
-            (0.0, K_P_MAX_GPJ),
-            read_only=False,
-        )
-        k_i = declare(
-            self,
-            "k_i_gpjs",
-            st.k_i_gpjs,
-            "PI gain K_I of ecms-pi [g/J per unit SOE error and s]; settable at run time",
-            (0.0, K_I_MAX_GPJS),
-            read_only=False,
-        )
-        self.stale_timeout_s = declare(
-            self,
-            "stale_timeout_s",
-            2.0,
-            "warn if no demand arrives for this long once demands came [s]",
-            (0.01, 3600.0),
-        )
-        diag_period_s = declare(
-            self, "diagnostics_period_s", 1.0, "period of /diagnostics [s]", (0.01, 60.0)
-        )
+        k_p, k_i = params["k_p_gpj"], params["k_i_gpjs"]
+        self.stale_timeout_s = params["stale_timeout_s"]
+        diag_period_s = params["diagnostics_period_s"]
         self.strategy = make_strategy(self.model, name, lam, modes)
         law = getattr(self.strategy, "lam", None)  # the PI law of ecms-pi, for run-time gains
         self._pi: PiLambda | None = law if isinstance(law, PiLambda) else None
@@ -145,12 +125,10 @@ class EmNode(Node):
         self._stale = False
         self._rejected_reported = 0
 
-        self._cmd_pub = self.create_publisher(EmCommand, topics.EM_COMMAND, topics.HEV_QOS)
-        self._diag_pub = self.create_publisher(
-            DiagnosticArray, topics.DIAGNOSTICS, topics.DIAGNOSTICS_QOS
-        )
-        self.create_subscription(DriveDemand, topics.DRIVE_DEMAND, self._on_demand, topics.HEV_QOS)
-        self.create_subscription(StorageState, topics.BATTERY, self._on_battery, topics.HEV_QOS)
+        self._cmd_pub = topics.publisher(self, topics.EM_COMMAND)
+        self._diag_pub = topics.publisher(self, topics.DIAGNOSTICS)
+        topics.subscription(self, topics.DRIVE_DEMAND, self._on_demand)
+        topics.subscription(self, topics.BATTERY, self._on_battery)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(diag_period_s, self._publish_diagnostics, clock=steady)
         self.create_timer(min(self.stale_timeout_s / 4.0, 0.5), self._watchdog, clock=steady)
@@ -267,7 +245,7 @@ class EmNode(Node):
                     successful=False,
                     reason=f"{p.name} is read-only at run time: restart em_node to change it",
                 )
-            limit = K_P_MAX_GPJ if p.name == "k_p_gpj" else K_I_MAX_GPJS
+            limit = PARAMS[p.name].range[1]  # type: ignore[index]
             v = p.value
             if not isinstance(v, float) or not math.isfinite(v) or not 0.0 <= v <= limit:
                 return SetParametersResult(
@@ -346,7 +324,7 @@ class EmNode(Node):
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``em_node``; ROS arguments (``--ros-args ...``) are left for rclpy."""
-    return node_main(NODE_NAME, argv, build_parser(), EmNode)
+    return node_main(PARAMS, argv, EmNode)
 
 
 if __name__ == "__main__":

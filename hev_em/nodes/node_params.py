@@ -1,7 +1,8 @@
-"""Parameter declaration and start-up errors shared by the hev_em nodes.
+"""Parameter declaration, start-up errors and main() shared by the hev_em nodes.
 
-A bad parameter must stop a node with one clear line and a non-zero exit code, not a
-traceback: the nodes raise NodeConfigError, and run_node() prints it and returns 2.
+declare_params() declares a node's ParamTable (hev_em.nodes.param_table) with descriptors
+and ranges. A bad parameter must stop a node with one clear line and a non-zero exit code,
+not a traceback: the nodes raise NodeConfigError, and run_node() prints it and returns 2.
 """
 
 from __future__ import annotations
@@ -9,11 +10,16 @@ from __future__ import annotations
 import re
 import sys
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
+
+from hev_em.model.factory import make_topology
+from hev_em.model.params import ConfigError, default_vehicle_path, load_vehicle
+from hev_em.nodes.param_table import Param, ParamTable, parser
 
 #: Exit code of a node that refused to start because of its parameters.
 EXIT_CONFIG = 2
@@ -23,6 +29,7 @@ _TYPE_NAMES = {
     int: "an integer",
     float: "a floating-point number",
     str: "a string",
+    list: "a list of strings",
 }
 
 
@@ -35,9 +42,12 @@ def descriptor(
     range_: tuple[float, float] | None = None,
     *,
     read_only: bool = False,
+    constraints: str = "",
 ) -> ParameterDescriptor:
     """A descriptor with a range that matches the default's type (float or int)."""
-    d = ParameterDescriptor(description=description, read_only=read_only)
+    d = ParameterDescriptor(
+        description=description, read_only=read_only, additional_constraints=constraints
+    )
     if range_ is not None:
         lo, hi = range_
         if isinstance(lo, int) and isinstance(hi, int):
@@ -49,31 +59,54 @@ def descriptor(
     return d
 
 
-def declare(
-    node: Node,
-    name: str,
-    default: Any,
-    description: str,
-    range_: tuple[float, float] | None = None,
-    *,
-    read_only: bool = True,
-) -> Any:
+def declare(node: Node, p: Param, default: Any) -> Any:
     """Declare one parameter and return its value; a bad override is a NodeConfigError."""
+    constraints = f"one of {', '.join(p.choices)}" if p.choices else ""
+    desc = descriptor(p.description, p.range, read_only=not p.dynamic, constraints=constraints)
     try:
-        value = node.declare_parameter(
-            name, default, descriptor(description, range_, read_only=read_only)
-        ).value
+        value = node.declare_parameter(p.name, default, desc).value
     except InvalidParameterTypeException as exc:
-        want = _TYPE_NAMES.get(type(default), type(default).__name__)
-        hint = " (write e.g. 1.0, not 1)" if isinstance(default, float) else ""
-        msg = f"parameter '{name}': expected {want}{hint}; {description}"
+        want = _TYPE_NAMES.get(p.type, p.type.__name__)
+        hint = " (write e.g. 1.0, not 1)" if p.type is float else ""
+        msg = f"parameter '{p.name}': expected {want}{hint}; {p.description}"
         raise NodeConfigError(msg) from exc
     except InvalidParameterValueException as exc:
         got = re.search(r"value \((.*?)\) for parameter", str(exc))
         shown = got.group(1) if got else "the given value"
-        where = f"is outside [{range_[0]:g}, {range_[1]:g}]" if range_ else "is not allowed"
-        raise NodeConfigError(f"parameter '{name}': {shown} {where}; {description}") from exc
+        lo_hi = p.range
+        where = f"is outside [{lo_hi[0]:g}, {lo_hi[1]:g}]" if lo_hi else "is not allowed"
+        raise NodeConfigError(f"parameter '{p.name}': {shown} {where}; {p.description}") from exc
+    if p.choices:
+        choice(p.name, value, p.choices)
+    if p.required and not value:
+        raise NodeConfigError(f"parameter '{p.name}': required ({p.description})")
     return value
+
+
+@dataclass
+class Declared:
+    """A node's parameter values; with a `vehicle` parameter also the loaded vehicle."""
+
+    values: dict[str, Any] = field(default_factory=dict)
+    vehicle: Any = None  # VehicleParams
+    model: Any = None  # its Topology
+
+    def __getitem__(self, name: str) -> Any:
+        return self.values[name]
+
+
+def declare_params(node: Node, table: ParamTable) -> Declared:
+    """Declare every parameter of `table` in order and check it. The `vehicle` parameter,
+    if the table has one, comes first and is loaded: defaults taken from the vehicle
+    (FromVehicle) are its values."""
+    out = Declared()
+    if "vehicle" in table.names:
+        path = out.values["vehicle"] = declare(node, table["vehicle"], "")
+        out.vehicle, out.model = _load_vehicle(path)
+    for p in table.params:
+        if p.name not in out.values:
+            out.values[p.name] = declare(node, p, p.default_for(out.vehicle))
+    return out
 
 
 def choice(name: str, value: str, allowed: Sequence[str]) -> str:
@@ -104,12 +137,8 @@ def run_node(prog: str, body: Callable[[], int]) -> int:
         return EXIT_CONFIG
 
 
-def declare_vehicle(node: Node) -> tuple[Any, Any]:
-    """The `vehicle` parameter, loaded and validated: (VehicleParams, Topology)."""
-    from hev_em.model.factory import make_topology
-    from hev_em.model.params import ConfigError, default_vehicle_path, load_vehicle
-
-    path = declare(node, "vehicle", "", "vehicle YAML file ('' = bundled P-HEV)")
+def _load_vehicle(path: str) -> tuple[Any, Any]:
+    """The `vehicle` parameter's file, loaded and validated: (VehicleParams, Topology)."""
     try:
         vehicle = load_vehicle(path or default_vehicle_path())
         return vehicle, make_topology(vehicle)
@@ -118,9 +147,8 @@ def declare_vehicle(node: Node) -> tuple[Any, Any]:
 
 
 def node_main(
-    prog: str,
+    table: ParamTable,
     argv: Sequence[str] | None,
-    parser: Any,
     factory: Callable[[], Node],
     until_finished: bool = False,
 ) -> int:
@@ -133,8 +161,9 @@ def node_main(
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
+    prog = table.node
     args = list(sys.argv[1:] if argv is None else argv)
-    parser.parse_known_args(args)  # handles --help before rclpy.init
+    parser(prog, table.summary, table).parse_known_args(args)  # --help before rclpy.init
 
     def body() -> int:
         init_ros([prog, *args])

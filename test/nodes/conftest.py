@@ -10,14 +10,9 @@ import subprocess
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
 
 import pytest
-
-from hev_em.cycles import load_cycle
-from hev_em.model.demand import DemandSeries, demand_series
-from hev_em.model.parallel_hybrid import ParallelHybrid
-from hev_em.model.params import default_vehicle_path, load_vehicle
+from ros_fixtures import executable, executor, model, nedc_demand  # noqa: F401
 
 #: A 40 s trace: launch, cruise at 10 m/s, brake to a stop (1 s grid, as the loader wants).
 SHORT_SPEEDS_MPS = (
@@ -29,46 +24,12 @@ SHORT_SPEEDS_MPS = (
 )
 
 
-def executable(name: str) -> str:
-    """Where ``ros2 run hev_em <name>`` finds the executable."""
-    from ament_index_python.packages import get_package_prefix
-
-    path = Path(get_package_prefix("hev_em")) / "lib" / "hev_em" / name
-    assert path.is_file(), f"{path} missing: rebuild the workspace (make build)"
-    return str(path)
-
-
-@pytest.fixture(scope="session")
-def model() -> ParallelHybrid:
-    return ParallelHybrid(load_vehicle(default_vehicle_path()))
-
-
-@pytest.fixture(scope="session")
-def nedc_demand(model: ParallelHybrid) -> DemandSeries:
-    return demand_series(model.vehicle, load_cycle("nedc"))
-
-
 @pytest.fixture(scope="session")
 def short_cycle_csv(tmp_path_factory: pytest.TempPathFactory) -> Path:
     path = tmp_path_factory.mktemp("cycles") / "short.csv"
     rows = [f"{t}.0,{v!r}" for t, v in enumerate(SHORT_SPEEDS_MPS)]
     path.write_text("time_s,speed_mps\n" + "\n".join(rows) + "\n", encoding="utf-8")
     return path
-
-
-@pytest.fixture
-def executor(rclpy_context: Any) -> Iterator[Any]:
-    """A SingleThreadedExecutor on the test's context; its nodes are destroyed after."""
-    from rclpy.executors import SingleThreadedExecutor
-
-    exe = SingleThreadedExecutor(context=rclpy_context)
-    try:
-        yield exe
-    finally:
-        nodes = list(exe.get_nodes())
-        exe.shutdown()
-        for node in nodes:
-            node.destroy_node()
 
 
 @pytest.fixture

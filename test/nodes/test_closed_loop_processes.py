@@ -10,6 +10,7 @@ import time
 from typing import Any
 
 from rclpy.node import Node
+from ros_fixtures import ros_params
 
 from hev_em.model.parallel_hybrid import ParallelHybrid
 from hev_em.nodes import topics
@@ -38,13 +39,7 @@ def test_nedc_over_dds_equals_offline(
 
     em = processes("em_node", "-p", "strategy:=ecms-pi", "-p", "stale_timeout_s:=30.0")
     plant = processes(
-        "plant_sim_node",
-        "-p",
-        "cycle:=nedc",
-        "-p",
-        "min_subscribers:=2",
-        "-p",
-        "start_timeout_s:=30.0",
+        "plant_sim_node", *ros_params(cycle="nedc", min_subscribers=2, start_timeout_s=30.0)
     )
     n = nedc_demand.n_steps
     assert spin_until(executor, lambda: plant.poll() is not None and (n - 1) in states, 120.0), (

@@ -12,10 +12,10 @@ import subprocess
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
 
 import pytest
-from reliability_helpers import NodeProcess, executable
+from reliability_helpers import NodeProcess
+from ros_fixtures import executable, executor, model, nedc_demand  # noqa: F401
 
 
 @pytest.fixture
@@ -56,18 +56,3 @@ def spawn(tmp_path: Path) -> Iterator[Callable[..., NodeProcess]]:
             proc.popen.kill()
             proc.popen.wait()
         proc.close()
-
-
-@pytest.fixture
-def executor(rclpy_context: Any) -> Iterator[Any]:
-    """A SingleThreadedExecutor on the test's context; its nodes are destroyed after."""
-    from rclpy.executors import SingleThreadedExecutor
-
-    exe = SingleThreadedExecutor(context=rclpy_context)
-    try:
-        yield exe
-    finally:
-        nodes = list(exe.get_nodes())
-        exe.shutdown()
-        for node in nodes:
-            node.destroy_node()

@@ -32,15 +32,6 @@ def load_bench() -> ModuleType:
     return sys.modules[name]
 
 
-def executable(name: str) -> str:
-    """Where ``ros2 run hev_em <name>`` finds the executable."""
-    from ament_index_python.packages import get_package_prefix
-
-    path = Path(get_package_prefix("hev_em")) / "lib" / "hev_em" / name
-    assert path.is_file(), f"{path} missing: rebuild the workspace (make build)"
-    return str(path)
-
-
 @dataclass
 class NodeProcess:
     """A node executable running in a subprocess, its stdout/stderr in files."""

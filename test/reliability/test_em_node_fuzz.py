@@ -23,21 +23,22 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
-import pytest
+from em_node_reference import (
+    DEMAND_FLOATS,
+    Logger,
+    Protocol,
+    Published,
+    check_law,
+    check_safe,
+)
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 from rclpy.parameter import Parameter
 
-from hev_em.cycles import load_cycle
-from hev_em.model.demand import demand_series
-from hev_em.model.parallel_hybrid import ParallelHybrid
-from hev_em.model.params import default_vehicle_path, load_vehicle
-from hev_em.model.topology import Actuators
 from hev_em.nodes import convert
-from hev_em.strategy.ecms import safe_decision
 from hev_em.strategy.modes import Mode
 from hev_em_msgs.msg import DriveDemand, EmCommand, StorageState
 
@@ -46,17 +47,6 @@ MAX_EXAMPLES = 220
 MIN_MESSAGES = 10_000
 U64_MAX = 2**64 - 1
 
-DEMAND_FLOATS = (
-    "speed_mps",
-    "accel_mps2",
-    "grade",
-    "omega_d_radps",
-    "tau_d_nm",
-    "p_d_w",
-    "p_l_w",
-    "omega_ice_radps",
-    "dt_s",
-)
 EDGE_FLOATS = (
     math.nan,
     math.inf,
@@ -122,171 +112,9 @@ events = st.builds(
 raw_steps = st.integers(0, U64_MAX - 1)  # the final flush needs one step above them all
 
 
-# -- what the input is, judged independently of hev_em.nodes.convert -----------------------
-def demand_ok(msg: DriveDemand, n_gears: int) -> bool:
-    values = [getattr(msg, f) for f in DEMAND_FLOATS]
-    return (
-        all(math.isfinite(x) for x in values)
-        and 0.0 < msg.dt_s <= convert.MAX_DT_S
-        and msg.speed_mps >= 0.0
-        and msg.omega_d_radps >= 0.0
-        and msg.omega_ice_radps >= 0.0
-        and msg.p_l_w >= 0.0
-        and msg.gear <= n_gears
-    )
-
-
-def storage_ok(msg: StorageState, e_cap_j: float) -> bool:
-    return (
-        math.isfinite(msg.e_s_j)
-        and math.isfinite(msg.soe)
-        and 0.0 <= msg.soe <= 1.0
-        and 0.0 <= msg.e_s_j / e_cap_j <= 1.0
-    )
-
-
-# -- the documented protocol, as a reference model -------------------------------------------
-@dataclass
-class Expected:
-    step: int
-    law: bool  # the strategy decides (else the safe command)
-    demand: DriveDemand
-    storage: StorageState | None
-
-
-@dataclass
-class Protocol:
-    """em_node's pairing rules (module doc of hev_em.nodes.em_node), counted by kind."""
-
-    n_gears: int
-    e_cap_j: float
-    max_pending: int
-    last: int = -1
-    demands: dict[int, DriveDemand] = field(default_factory=dict)
-    storage: dict[int, StorageState | None] = field(default_factory=dict)
-    answers: list[Expected] = field(default_factory=list)
-    counts: Counter[str] = field(default_factory=Counter)
-
-    def safe(self, msg: DriveDemand, kind: str = "") -> None:
-        if kind:
-            self.counts[kind] += 1
-        self.answers.append(Expected(int(msg.step), False, msg, None))
-
-    def on_demand(self, msg: DriveDemand) -> None:
-        k = int(msg.step)
-        if not demand_ok(msg, self.n_gears):
-            self.safe(msg, "demand_invalid")
-            return
-        if k <= self.last:
-            if k != 0:
-                self.safe(msg, "demand_out_of_order")
-                return
-            self.last = -1  # step 0 again: a new run
-            for j in sorted(self.demands):
-                self.safe(self.demands.pop(j), "battery_missing")
-            self.storage = {j: s for j, s in self.storage.items() if j == 0}
-        for j in sorted(j for j in self.demands if j < k):
-            self.safe(self.demands.pop(j), "battery_missing")
-        if k in self.demands:
-            self.counts["demand_repeated"] += 1  # the newer one replaces it, one answer
-        self.demands[k] = msg
-        self.answer(k)
-
-    def on_battery(self, msg: StorageState) -> None:
-        k = int(msg.step)
-        ok = storage_ok(msg, self.e_cap_j)
-        if not ok:
-            self.counts["battery_invalid"] += 1
-        self.storage[k] = msg if ok else None
-        while len(self.storage) > self.max_pending:
-            del self.storage[min(self.storage)]
-        self.answer(k)
-
-    def answer(self, k: int) -> None:
-        if k not in self.demands or k not in self.storage:
-            return
-        dmsg, smsg = self.demands.pop(k), self.storage[k]
-        self.storage = {j: s for j, s in self.storage.items() if j > k}
-        self.last = k
-        self.answers.append(Expected(k, smsg is not None, dmsg, smsg))
-
-
-# -- the node under test ------------------------------------------------------------------
-class _Published:
-    """Stands in for the command publisher."""
-
-    def __init__(self) -> None:
-        self.msgs: list[EmCommand] = []
-
-    def publish(self, msg: EmCommand) -> None:
-        self.msgs.append(msg)
-
-
-class _Logger:
-    """Records each call (and forwards it, so its arguments are checked by rclpy)."""
-
-    def __init__(self, real: Any) -> None:
-        self.real = real
-        self.warnings: list[dict[str, Any]] = []
-
-    def warning(self, message: str, **kwargs: Any) -> None:
-        self.warnings.append(kwargs)
-        self.real.warning(message, **kwargs)
-
-    warn = warning
-
-    def info(self, message: str, **kwargs: Any) -> None:
-        self.real.info(message, **kwargs)
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self.real, name)
-
-
-@pytest.fixture(scope="module")
-def model() -> ParallelHybrid:
-    return ParallelHybrid(load_vehicle(default_vehicle_path()))
-
-
-@pytest.fixture(scope="module")
-def nedc(model: ParallelHybrid) -> Any:
-    return demand_series(model.vehicle, load_cycle("nedc"))
-
-
-def _tol(x: float) -> float:
-    return 1e-6 + 1e-9 * abs(x)
-
-
-def _check_safe(cmd: EmCommand, model: ParallelHybrid, demand: DriveDemand) -> None:
-    assert cmd.mode == EmCommand.MODE_FALLBACK and cmd.engine_on and cmd.p_s_w == 0.0, cmd
-    assert model.mg.p_em_min_w <= cmd.p_em_w <= model.mg.p_em_max_w, cmd
-    if demand_ok(demand, len(model.vehicle.transmission.gear_ratios)):
-        want = safe_decision(model, convert.demand_from_msg(demand))
-        assert cmd.p_em_w == want.p_em_w, (cmd, want)
-
-
-def _check_law(cmd: EmCommand, model: ParallelHybrid, exp: Expected) -> None:
-    """The strategy's command: the plant applies it as it is, within every limit."""
-    if cmd.mode == EmCommand.MODE_FALLBACK:  # nothing feasible: the law's own safe command
-        assert cmd.engine_on and cmd.p_s_w == 0.0, cmd
-        assert model.mg.p_em_min_w <= cmd.p_em_w <= model.mg.p_em_max_w, cmd
-        return
-    assert exp.storage is not None
-    d = convert.demand_from_msg(exp.demand)
-    e_s = exp.storage.e_s_j
-    mg, bat = model.mg, model.battery
-    assert mg.p_em_min_w - _tol(cmd.p_em_w) <= cmd.p_em_w <= mg.p_em_max_w + _tol(cmd.p_em_w)
-    lo, hi = bat.p_s_limits_w(e_s, d.dt_s)
-    assert lo - _tol(lo) <= cmd.p_s_w <= hi + _tol(hi), (cmd, lo, hi)
-    p_b = bat.terminal_from_internal(cmd.p_s_w)
-    assert bat.p_b_min_w - _tol(p_b) <= p_b <= bat.p_b_max_w + _tol(p_b)
-    applied = model.apply(d, e_s, cmd.engine_on, Actuators(cmd.p_em_w, cmd.p_em1_w, cmd.p_em2_w))
-    assert applied is not None, ("the plant would refuse", cmd, d, e_s)
-    flow, clamped, reason = applied
-    assert not clamped, (reason, cmd, d, e_s)
-    assert math.isclose(flow.p_s_w, cmd.p_s_w, rel_tol=1e-9, abs_tol=1e-6), (flow, cmd)
-
-
-def test_generated_messages_never_break_em_node(rclpy_context: Any, model: Any, nedc: Any) -> None:
+def test_generated_messages_never_break_em_node(
+    rclpy_context: Any, model: Any, nedc_demand: Any
+) -> None:
     from hev_em.nodes import em_node
 
     n_gears = len(model.vehicle.transmission.gear_ratios)
@@ -294,18 +122,18 @@ def test_generated_messages_never_break_em_node(rclpy_context: Any, model: Any, 
     st_cfg = model.vehicle.strategy
     totals: Counter[str] = Counter()
 
-    def make_node() -> tuple[Any, _Published, _Logger]:
+    def make_node() -> tuple[Any, Published, Logger]:
         node = em_node.EmNode(
             context=rclpy_context, parameter_overrides=[Parameter("strategy", value="ecms-pi")]
         )
-        out = _Published()
+        out = Published()
         node._cmd_pub = out  # the callbacks publish here: no DDS per message
-        log = _Logger(node.get_logger())
+        log = Logger(node.get_logger())
         node.get_logger = lambda: log  # type: ignore[method-assign]
         return node, out, log
 
     def demand_msg(ev: Event, k: int) -> DriveDemand:
-        msg = convert.demand_to_msg(nedc.at(ev.base))
+        msg = convert.demand_to_msg(nedc_demand.at(ev.base))
         msg.step = k
         for name, value in ev.demand_bad:
             setattr(msg, name, value)
@@ -383,9 +211,9 @@ def test_generated_messages_never_break_em_node(rclpy_context: Any, model: Any, 
                 assert st_cfg.lambda_min_gpj <= cmd.lambda_gpj <= st_cfg.lambda_max_gpj
                 assert cmd.header.stamp == exp.demand.header.stamp
                 if exp.law:
-                    _check_law(cmd, model, exp)
+                    check_law(cmd, model, exp)
                 else:
-                    _check_safe(cmd, model, exp.demand)
+                    check_safe(cmd, model, exp.demand)
 
             # Counted by kind, added up on /diagnostics, warned with a throttle.
             assert +node.rejected == +ref.counts
@@ -417,102 +245,3 @@ def test_generated_messages_never_break_em_node(rclpy_context: Any, model: Any, 
         "demand_repeated",
     ):
         assert totals[kind] > 0, f"no {kind} case was generated: {totals}"
-
-
-@dataclass(frozen=True)
-class Junk:
-    """A message em_node must refuse without touching its controller."""
-
-    kind: str  # invalid_demand | long_step | old_demand | old_battery
-    field: str
-    value: float
-    back: int  # old_*: how far behind the last answered step
-    valid_state: bool
-
-
-junks = st.builds(
-    Junk,
-    kind=st.sampled_from(("invalid_demand", "long_step", "old_demand", "old_battery")),
-    field=st.sampled_from(("speed_mps", "p_l_w", "omega_ice_radps", "p_d_w", "dt_s")),
-    value=st.sampled_from((math.nan, math.inf, -math.inf, -1.0, -1e300)),
-    back=st.integers(0, 30),
-    valid_state=st.booleans(),
-)
-
-
-def test_refused_messages_leave_the_controller_untouched(
-    rclpy_context: Any, model: Any, nedc: Any
-) -> None:
-    """The same valid run with and without refused messages mixed in gives bit-identical
-    law commands: a refused message never reaches the PI integrator or the pairing."""
-    from hev_em.nodes.em_node import EmNode
-
-    n_steps = 60
-    e_cap = model.battery.e_cap_j
-    junk_stamp = convert.stamp_from_s(999_999.0)
-
-    def run(start: int, soe: float, mixed: dict[int, list[Junk]]) -> list[EmCommand]:
-        node = EmNode(context=rclpy_context)
-        out = _Published()
-        node._cmd_pub = out
-        try:
-            for k in range(n_steps):
-                for j in mixed.get(k, []):
-                    if j.kind == "old_battery":
-                        old = max(k - 1 - j.back, 0)
-                        smsg = convert.storage_to_msg(old, 0.0, soe * e_cap, model.battery)
-                        if not j.valid_state:
-                            smsg.soe = j.value
-                        node._on_battery(smsg)
-                        continue
-                    if j.kind == "old_demand" and k < 2:
-                        continue  # no answered step but 0 yet (0 again starts a new run)
-                    dmsg = convert.demand_to_msg(nedc.at(start + k))
-                    dmsg.header.stamp = junk_stamp
-                    if j.kind == "invalid_demand":
-                        dmsg.step = k + j.back % 3  # this step, or one ahead
-                        setattr(dmsg, j.field, j.value)
-                    elif j.kind == "long_step":
-                        dmsg.step = k
-                        dmsg.dt_s = 1e300 if j.valid_state else convert.MAX_DT_S * 1.5
-                    else:  # old_demand: a step already answered
-                        dmsg.step = max(k - 1 - j.back, 1)
-                    node._on_demand(dmsg)
-                e_s = soe * e_cap + 1e3 * k
-                node._on_battery(convert.storage_to_msg(k, float(k), e_s, model.battery))
-                dmsg = convert.demand_to_msg(nedc.at(start + k))
-                dmsg.step = k
-                node._on_demand(dmsg)
-        finally:
-            node.destroy_node()
-        return out.msgs
-
-    def key(cmds: list[EmCommand]) -> list[tuple[Any, ...]]:
-        return [(c.step, c.engine_on, c.p_em_w, c.p_s_w, c.lambda_gpj, c.mode) for c in cmds]
-
-    @settings(
-        max_examples=40,
-        derandomize=True,
-        database=None,
-        deadline=None,
-        phases=(Phase.explicit, Phase.reuse, Phase.generate),
-        suppress_health_check=[HealthCheck.too_slow],
-    )
-    @given(
-        st.integers(0, 1180 - n_steps),
-        st.floats(0.45, 0.85),
-        st.dictionaries(
-            st.integers(0, n_steps - 1), st.lists(junks, min_size=1, max_size=3), max_size=25
-        ),
-    )
-    def check(start: int, soe: float, mixed: dict[int, list[Junk]]) -> None:
-        clean = run(start, soe, {})
-        dirty = run(start, soe, mixed)
-        assert len(clean) == n_steps
-        assert all(c.mode != EmCommand.MODE_FALLBACK for c in clean)
-        kept = [c for c in dirty if c.header.stamp != junk_stamp]
-        refused = [c for c in dirty if c.header.stamp == junk_stamp]
-        assert key(kept) == key(clean)
-        assert all(c.mode == EmCommand.MODE_FALLBACK for c in refused)
-
-    check()

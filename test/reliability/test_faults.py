@@ -16,6 +16,7 @@ from typing import Any
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.node import Node
 from reliability_helpers import load_bench, write_cycle_csv
+from ros_fixtures import ros_params
 
 from hev_em.bag import BagReader
 from hev_em.nodes import topics
@@ -138,16 +139,11 @@ def test_plant_killed_em_node_reports_stale_input(
 ) -> None:
     listener = _Listener(rclpy_context, executor)
     em = spawn("em_node", "-p", "stale_timeout_s:=0.5", "-p", "diagnostics_period_s:=0.2")
-    plant = spawn(
+    plant = spawn(  # min_subscribers: em_node and this test
         "plant_sim_node",
-        "-p",
-        "cycle:=nedc",
-        "-p",
-        "min_subscribers:=2",  # em_node and this test
-        "-p",
-        "start_timeout_s:=60.0",
-        "-p",
-        f"start_delay_s:={START_DELAY_S}",
+        *ros_params(
+            cycle="nedc", min_subscribers=2, start_timeout_s=60.0, start_delay_s=START_DELAY_S
+        ),
     )
     assert spin_until(executor, lambda: listener.last_step() >= 200, 90.0), plant.stderr()
     plant.signal(signal.SIGKILL)
