@@ -29,7 +29,7 @@ REQUIREMENTS := $(wildcard $(ROOT)/requirements/*.txt)
 BUILD_INPUTS := $(ROOT)/package.xml $(ROOT)/setup.py $(ROOT)/setup.cfg $(ROOT)/resource/hev_em \
                 $(shell find $(ROOT)/msg_defs -type f 2>/dev/null) $(wildcard $(ROOT)/config/*.yaml)
 # The pure core (README.md, "Architecture"): checked by mypy.
-CORE_PACKAGES := bag cycles model strategy sim dp analysis
+CORE_PACKAGES := bag cycles model strategy sim messages dp analysis
 MYPY_PATHS := $(addprefix hev_em/,$(CORE_PACKAGES)) hev_em/api.py
 
 COLCON_BUILD = colcon build --paths "$(ROOT)" "$(ROOT)/msg_defs" --symlink-install \
