@@ -1,14 +1,21 @@
-"""The law (66)-(70) on the S/P-HEV: exact for its convex phi, phi against a brute-force
-inner minimum, bounds of every command, S = 0 at standstill, clamps and the fallback."""
+"""The law (66)-(70) on the S/P-HEV: it lands on phi's physical vertices, phi against a
+brute-force inner minimum, S = 0 at standstill, MO with MG2, clamps and the fallback.
+
+Exactness, convexity and the bounds of every decision on every car:
+test/topologies/test_ecms_law.py.
+"""
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from topologies import cases, probe
+from topologies.bounds import within_bounds
 
 from hev_em.model.demand import Demand
 from hev_em.model.params import load_vehicle
@@ -20,8 +27,6 @@ from hev_em.strategy.modes import Mode
 VEHICLE = load_vehicle(Path(__file__).resolve().parents[2] / "config" / "sp_hev.yaml")
 MODEL = PowerSplitHybrid(VEHICLE)
 LAW = EcmsLaw(MODEL)
-F_R, W_R = VEHICLE.transmission.final_drive, VEHICLE.chassis.wheel_radius_m
-GRID_POINTS = 20_001
 
 #: Stated resolution (docs/topologies.md): on its 5 rad/s speed grid phi lies at most this
 #: far above the true inner minimum (measured 0.0146 g/s over NEDC, WLTC 3b, FTP-75).
@@ -31,107 +36,38 @@ SPEED_GRID_GAP_GPS = 0.015
 HULL_GAP_GPS = 0.085
 
 
-def demand(v_mps: float, force_n: float, p_l_w: float = 300.0, dt_s: float = 1.0) -> Demand:
-    w = F_R / W_R * v_mps
-    return Demand(
-        0, 0.0, dt_s, v_mps, 0.0, 0.0, int(v_mps > 0), w, W_R / F_R * force_n, force_n * v_mps,
-        p_l_w, max(w, VEHICLE.engine.idle_speed_radps), False,
-    )  # fmt: skip
+def demand(v_mps: float, force_n: float, p_l_w: float = 300.0) -> Demand:
+    return cases.make_demand(VEHICLE, v_mps, force_n, p_l_w)
 
 
-@st.composite
-def demands(draw: st.DrawFn) -> Demand:
-    """Standstill, launch, cruise, high speed (MO beyond MG1's limit), braking."""
-    v = draw(st.one_of(st.just(0.0), st.floats(0.2, 45.0)))
-    force = 0.0 if v == 0.0 else draw(st.floats(-6000.0, 4500.0))
-    return demand(v, force, draw(st.floats(0.0, 1500.0)))
-
-
-socs = st.floats(VEHICLE.battery.soe_min, VEHICLE.battery.soe_max)
-lambdas = st.floats(0.0, 2.0e-4)
+demands = functools.partial(cases.demands, VEHICLE, cases.PROFILES["sp_hev"])
+socs = cases.soes(VEHICLE)
+lambdas = cases.lambdas
 
 
 def assert_within_bounds(d: Demand, e_s: float, engine_on: bool, act: Actuators) -> None:
-    """(64)-(67) and (38)-(40) on what the plant applies, from first principles."""
+    """What the plant applies is unclamped and within (64)-(67), (38)-(40)."""
     out = MODEL.apply(d, e_s, engine_on, act)
     assert out is not None
     f, clamped, why = out
     assert not clamped, why
-    tol = 1e-6
-    for mg, p in ((MODEL.mg1, f.p_em1_w), (MODEL.mg2, f.p_em2_w)):
-        assert mg.p_em_min_w - tol <= p <= mg.p_em_max_w + tol
-    bat = MODEL.battery
-    lo, hi = bat.p_s_limits_w(e_s, d.dt_s)
-    assert bat.p_b_min_w - tol <= f.p_b_w <= bat.p_b_max_w + tol
-    assert lo - tol <= f.p_s_w <= hi + tol
-    assert f.p_e_w == pytest.approx(f.p_b_w + d.p_l_w, abs=1e-9)  # (29)
-    assert f.p_brake_w >= -1e-6
-    g = MODEL.gear_state(d, engine_on, Actuators(f.p_em_w, f.p_em1_w, f.p_em2_w))
-    assert abs(g.omega_s_radps) <= MODEL.omega_mg1_max_radps + 1e-6
-    assert g.omega_r_radps <= MODEL.omega_mg2_max_radps + 1e-6
-    if engine_on:
-        w_lo, w_hi = MODEL.engine.speed_range_radps
-        assert w_lo - 1e-6 <= f.omega_ice_radps <= w_hi + 1e-6
-        t_max = float(MODEL.engine.torque_max_nm(f.omega_ice_radps))
-        assert -1e-9 <= g.tau_c_nm <= t_max + 1e-6
-    else:
-        assert f.p_em1_w == 0.0 and f.fuel_rate_gps == 0.0  # (69)
+    within_bounds("sp_hev", MODEL, d, e_s, engine_on, f)
 
 
 @settings(max_examples=250, deadline=None)
 @given(d=demands(), soe=socs, lam=lambdas)
-def test_engine_on_branch_is_the_grid_minimum_of_its_phi(d: Demand, soe: float, lam: float) -> None:
-    e_s = soe * MODEL.battery.e_cap_j
-    dec = LAW.solve_engine_on(d, e_s, lam)
-    interval = LAW.engine_on_interval_w(d, e_s)
-    if interval is None:
-        assert dec is None
+def test_the_law_lands_on_physical_points(d: Demand, soe: float, lam: float) -> None:
+    """The chosen P_s is a hull vertex or a bound: a physical point whose fuel is phi."""
+    dec = LAW.solve_engine_on(d, soe * MODEL.battery.e_cap_j, lam)
+    if dec is None:
         return
-    assert dec is not None
-    lo, hi = interval
-    assert lo - 1e-9 <= dec.p_s_w <= hi + 1e-9
-    ctx = MODEL.engine_on_context(d)
-    assert ctx is not None
-    grid = np.linspace(lo, hi, GRID_POINTS)
-    phi = np.array([MODEL.engine_on_fuel_gps(d, float(p), ctx) for p in grid])
-    costs = phi - lam * grid
-    tol = 1e-9 * max(1.0, abs(dec.cost_gps))
-    # phi is convex and nondecreasing (what the exact law and the DP rely on) ...
-    h = (hi - lo) / (GRID_POINTS - 1)
-    if hi > lo:
-        slope = np.diff(phi) / h
-        assert np.all(slope >= -1e-9) and np.all(np.diff(slope) >= -1e-6 * max(1.0, slope.max()))
-    # ... the law is never worse than any of its 2e4 grid points, and the grid closes in.
-    assert dec.cost_gps <= costs.min() + tol
-    steep = float(np.max(np.abs(np.diff(costs)))) / h if hi > lo else 0.0
-    assert costs.min() - dec.cost_gps <= steep * h + tol
-    # The chosen P_s is a hull vertex or a bound: a physical point whose fuel is phi.
+    ctx = probe.engine_on_context(MODEL, d)
+    assert ctx is not None and ctx.hull_p_s_w is not None
     realised = MODEL.envelope_fuel_gps(d, dec.p_s_w)
-    hull = ctx.hull_p_s_w
-    assert hull is not None
-    if np.min(np.abs(hull - dec.p_s_w)) <= 1e-6:
+    if np.min(np.abs(ctx.hull_p_s_w - dec.p_s_w)) <= 1e-6:
         assert realised == pytest.approx(dec.fuel_rate_gps, rel=1e-9, abs=1e-12)
     else:
         assert realised >= dec.fuel_rate_gps - 1e-12  # a window bound inside a segment
-
-
-@settings(max_examples=250, deadline=None)
-@given(d=demands(), soe=socs, lam=lambdas)
-def test_every_decision_is_applied_unclamped_within_all_bounds(
-    d: Demand, soe: float, lam: float
-) -> None:
-    e_s = soe * MODEL.battery.e_cap_j
-    dec = LAW.decide(d, e_s, lam)
-    assert dec.actuators is not None
-    if not dec.feasible:
-        return  # the fallback (no feasible branch): covered below
-    assert dec.p_em_w == dec.actuators.p_em1_w + dec.actuators.p_em2_w
-    assert_within_bounds(d, e_s, dec.engine_on, dec.actuators)
-    f = MODEL.apply(d, e_s, dec.engine_on, dec.actuators)
-    assert f is not None
-    assert f[0].p_s_w == pytest.approx(dec.p_s_w, rel=1e-9, abs=1e-6)
-    if dec.engine_on:  # the plant books at least the fuel the law expected (= at vertices)
-        assert f[0].fuel_rate_gps >= dec.fuel_rate_gps - 1e-9
 
 
 @settings(max_examples=200, deadline=None)
@@ -140,10 +76,10 @@ def test_standstill_means_engine_off(soe: float, lam: float, p_l: float) -> None
     """omega_d = 0 implies S = 0 (paper, V.B), unless the battery cannot feed P_L."""
     d = demand(0.0, 0.0, p_l)
     e_s = soe * MODEL.battery.e_cap_j
-    assert MODEL.engine_on_context(d) is None
+    assert not probe.engine_can_run(MODEL, d)
     assert LAW.engine_on_interval_w(d, e_s) is None
     dec = LAW.decide(d, e_s, lam)
-    off = MODEL.engine_off_limits_w(d, e_s)
+    off = probe.engine_off_interval(MODEL, d, e_s)
     if off is not None:
         assert not dec.engine_on and dec.mode == Mode.MO
         assert dec.actuators == Actuators(0.0, 0.0, 0.0)
@@ -213,8 +149,9 @@ def test_phi_against_a_brute_force_inner_minimum(v_mps: float, force_n: float) -
     """phi is a lower bound of every physical point up to the speed grid's resolution, and
     the inner minimum lies at most HULL_GAP above phi (the stated gap bound)."""
     d = demand(v_mps, force_n)
-    ctx = MODEL.engine_on_context(d)
-    assert ctx is not None and ctx.hull_p_s_w is not None and ctx.hull_fuel_gps is not None
+    ctx = probe.engine_on_context(MODEL, d)
+    assert ctx is not None
+    assert ctx.hull_p_s_w is not None and ctx.hull_fuel_gps is not None
     hp, hf = ctx.hull_p_s_w, ctx.hull_fuel_gps
     ps, fu = _brute_force(d)
     inside = (ps >= hp[0]) & (ps <= hp[-1])
@@ -238,7 +175,7 @@ def test_phi_against_a_brute_force_inner_minimum(v_mps: float, force_n: float) -
 def test_phi_grows_coarser_with_the_speed_step_only_a_little() -> None:
     d = demand(20.0, 500.0)
     fine = PowerSplitHybrid(VEHICLE, speed_step_radps=0.5)
-    c, cf = MODEL.engine_on_context(d), fine.engine_on_context(d)
+    c, cf = probe.engine_on_context(MODEL, d), probe.engine_on_context(fine, d)
     assert c is not None and cf is not None
     assert c.hull_p_s_w is not None and c.hull_fuel_gps is not None
     assert cf.hull_p_s_w is not None and cf.hull_fuel_gps is not None
@@ -275,8 +212,7 @@ def test_a_command_past_the_soe_window_is_clamped_onto_it() -> None:
     d = demand(15.0, 600.0)
     bat = MODEL.battery
     e_s = bat.e_max_j - 2000.0  # 2 kJ below the top: P_s <= 2 kW this step
-    ctx = MODEL.engine_on_context(d)
-    assert ctx is not None
+    assert probe.engine_can_run(MODEL, d)
     act = MODEL.actuators(d, True, 15e3)  # charge 15 kW
     out = MODEL.apply(d, e_s, True, act)
     assert out is not None
@@ -302,7 +238,7 @@ def test_safe_actuators_hold_the_battery_idle() -> None:
 
 def test_powers_from_engine_point_realise_the_envelope_point() -> None:
     d = demand(18.0, 500.0)
-    ctx = MODEL.engine_on_context(d)
+    ctx = probe.engine_on_context(MODEL, d)
     assert ctx is not None and ctx.hull_p_s_w is not None
     for p in np.linspace(ctx.hull_p_s_w[0], ctx.hull_p_s_w[-1], 37):
         pt = MODEL.envelope_point(ctx, float(p))
