@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from topologies.cases import car_model, car_run
 
 from hev_em.model import gearbox, road_load
 from hev_em.model.battery import Battery
@@ -109,3 +110,11 @@ def test_battery_eq24_to_26() -> None:
     assert hi == pytest.approx(100.0)  # SOE window binds before the power limit
     lo, hi = bat.p_s_limits_w(1.5e6, 1.0)
     assert lo == pytest.approx(-5000.0 / eta) and hi == pytest.approx(5000.0 * eta)
+
+
+@pytest.mark.parametrize("strategy", ["baseline", "ecms", "ecms-pi"])
+def test_mg_stays_within_its_limits_over_nedc(strategy: str) -> None:
+    """(39) at every step of the P-HEV's NEDC runs."""
+    r, mg = car_run("p_hev", "nedc", strategy), car_model("p_hev").mg
+    assert np.all(r["p_em_w"] >= mg.p_em_min_w - 1e-6)
+    assert np.all(r["p_em_w"] <= mg.p_em_max_w + 1e-6)
