@@ -198,7 +198,9 @@ def cmd_table3(args: argparse.Namespace) -> int:
         from hev_em.sim.run import write_text_atomic
 
         write_text_atomic(out / "table3.md", md)
-        write_text_atomic(out / "result.json", json.dumps(_finite({"rows": table}), indent=2) + "\n")
+        write_text_atomic(
+            out / "result.json", json.dumps(_finite({"rows": table}), indent=2) + "\n"
+        )
         by = {r.name: r.run for r in rows}
         shown = [by[n] for n in ("Sim3", "Sim4", "Sim2") if n in by]
         for name, r in by.items():

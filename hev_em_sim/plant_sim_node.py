@@ -29,7 +29,7 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
@@ -37,7 +37,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 
 from hev_em.cycles import CycleError, load_cycle
 from hev_em.model.demand import Demand, demand_series
-from hev_em.nodes import convert, topics
+from hev_em.nodes import convert, diagnostics, topics
 from hev_em.nodes.node_params import NodeConfigError, declare_params, node_main
 from hev_em.nodes.param_table import DIAGNOSTICS_PERIOD, VEHICLE, FromVehicle, Param, ParamTable
 from hev_em.sim.plant import Plant, PlantStep
@@ -336,18 +336,12 @@ class PlantSimNode(Node):
             "stale_commands": str(self.stale_commands),
             "timeouts": str(self.timeouts),
         }
-        return DiagnosticStatus(
-            level=level,
-            name=f"{NODE_NAME}: plant",
-            hardware_id=self.model.vehicle.name,
-            message=message,
-            values=[KeyValue(key=k, value=v) for k, v in values.items()],
+        return diagnostics.status(
+            level, f"{NODE_NAME}: plant", self.model.vehicle.name, message, values
         )
 
     def publish_diagnostics(self) -> None:
-        arr = DiagnosticArray(status=[self.diagnostic_status()])
-        arr.header.stamp = self.get_clock().now().to_msg()
-        self._diag_pub.publish(arr)
+        diagnostics.publish(self, self._diag_pub, self.diagnostic_status())
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -17,14 +17,14 @@ from collections import Counter
 from collections.abc import Sequence
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from hev_em.model.demand import Demand
-from hev_em.nodes import convert, topics
+from hev_em.nodes import convert, diagnostics, topics
 from hev_em.nodes.node_params import NodeConfigError, declare_params, node_main
 from hev_em.nodes.param_table import DIAGNOSTICS_PERIOD, VEHICLE, FromVehicle, Param, ParamTable
 from hev_em.strategy.controller import Command
@@ -306,20 +306,14 @@ class EmNode(Node):
         if self._pi is not None:
             values["k_p_gpj"] = repr(self._pi.k_p_gpj)
             values["k_i_gpjs"] = repr(self._pi.k_i_gpjs)
-        return DiagnosticStatus(
-            level=level,
-            name=f"{NODE_NAME}: energy manager",
-            hardware_id=self.model.vehicle.name,
-            message=message,
-            values=[KeyValue(key=k, value=v) for k, v in values.items()],
+        return diagnostics.status(
+            level, f"{NODE_NAME}: energy manager", self.model.vehicle.name, message, values
         )
 
     def _publish_diagnostics(self) -> None:
         status = self.diagnostic_status()
         self._rejected_reported = sum(self.rejected.values())
-        arr = DiagnosticArray(status=[status])
-        arr.header.stamp = self.get_clock().now().to_msg()
-        self._diag_pub.publish(arr)
+        diagnostics.publish(self, self._diag_pub, status)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
