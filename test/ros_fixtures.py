@@ -9,11 +9,6 @@ from typing import Any
 
 import pytest
 
-from hev_em.cycles import load_cycle
-from hev_em.model.demand import DemandSeries, demand_series
-from hev_em.model.parallel_hybrid import ParallelHybrid
-from hev_em.model.params import default_vehicle_path, load_vehicle
-
 
 def executable(name: str) -> str:
     """Where ``ros2 run hev_em <name>`` finds the executable."""
@@ -31,16 +26,6 @@ def ros_params(**values: Any) -> list[str]:
         text = str(value).lower() if isinstance(value, bool) else str(value)
         out += ["-p", f"{name}:={text}"]
     return out
-
-
-@pytest.fixture(scope="session")
-def model() -> ParallelHybrid:
-    return ParallelHybrid(load_vehicle(default_vehicle_path()))
-
-
-@pytest.fixture(scope="session")
-def nedc_demand(model: ParallelHybrid) -> DemandSeries:
-    return demand_series(model.vehicle, load_cycle("nedc"))
 
 
 @pytest.fixture

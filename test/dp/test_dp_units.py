@@ -16,13 +16,7 @@ from hev_em.dp.backward import solve_backward, stage_moves, window_min
 from hev_em.dp.grid import make_grid
 from hev_em.model.demand import demand_series
 from hev_em.model.parallel_hybrid import ParallelHybrid
-from hev_em.model.params import default_vehicle_path, load_vehicle
 from hev_em.strategy.ecms import EcmsLaw
-
-
-@pytest.fixture(scope="module")
-def model() -> ParallelHybrid:
-    return ParallelHybrid(load_vehicle(default_vehicle_path()))
 
 
 @given(

@@ -12,7 +12,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
-from ros_fixtures import executable, executor, model, nedc_demand  # noqa: F401
+from ros_fixtures import executable, executor  # noqa: F401
 
 #: A 40 s trace: launch, cruise at 10 m/s, brake to a stop (1 s grid, as the loader wants).
 SHORT_SPEEDS_MPS = (

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 from reliability_helpers import NodeProcess
-from ros_fixtures import executable, executor, model, nedc_demand  # noqa: F401
+from ros_fixtures import executable, executor  # noqa: F401
 
 
 @pytest.fixture
