@@ -173,29 +173,22 @@ def test_bad_number_names_line_and_column(
     assert problem in message
 
 
-def test_bad_grade(tmp_path: Path) -> None:
-    message = _error(_write(tmp_path, "time_s,speed_mps,grade\n0,0,0\n1,1,steep\n"))
-    assert "trip.csv:3: grade value 'steep' is not a number" in message
-
-
-def test_negative_speed(tmp_path: Path) -> None:
-    message = _error(_write(tmp_path, "time_s,speed_mps\n0,0\n1,1\n2,-0.5\n"))
-    assert "trip.csv:4: speed_mps value -0.5 is negative" in message
-
-
-def test_repeated_time(tmp_path: Path) -> None:
-    message = _error(_write(tmp_path, "time_s,speed_mps\n0,0\n1,1\n1,2\n"))
-    assert "trip.csv:4: time_s '1' is repeated" in message
-
-
-def test_decreasing_time(tmp_path: Path) -> None:
-    message = _error(_write(tmp_path, "time_s,speed_mps\n0,0\n2,1\n1,2\n"))
-    assert "trip.csv:4: time_s '1' is decreasing" in message
-
-
-def test_time_not_starting_at_zero(tmp_path: Path) -> None:
-    message = _error(_write(tmp_path, "time_s,speed_mps\n5,0\n6,1\n"))
-    assert "trip.csv:2: time_s must start at 0" in message
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        (
+            "time_s,speed_mps,grade\n0,0,0\n1,1,steep\n",
+            "trip.csv:3: grade value 'steep' is not a number",
+        ),
+        ("time_s,speed_mps\n0,0\n1,1\n2,-0.5\n", "trip.csv:4: speed_mps value -0.5 is negative"),
+        ("time_s,speed_mps\n0,0\n1,1\n1,2\n", "trip.csv:4: time_s '1' is repeated"),
+        ("time_s,speed_mps\n0,0\n2,1\n1,2\n", "trip.csv:4: time_s '1' is decreasing"),
+        ("time_s,speed_mps\n5,0\n6,1\n", "trip.csv:2: time_s must start at 0"),
+    ],
+    ids=["bad_grade", "negative_speed", "repeated_time", "decreasing_time", "late_start"],
+)
+def test_bad_row_names_file_and_line(tmp_path: Path, text: str, expected: str) -> None:
+    assert expected in _error(_write(tmp_path, text))
 
 
 @pytest.mark.parametrize(
