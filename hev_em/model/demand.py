@@ -65,21 +65,12 @@ class DemandSeries:
 
     def at(self, k: int) -> Demand:
         """The demand of step k as plain floats (the hot loop works on these)."""
-        return Demand(
-            k,
-            float(self.t_s[k]),
-            float(self.dt_s[k]),
-            float(self.speed_mps[k]),
-            float(self.accel_mps2[k]),
-            float(self.grade[k]),
-            int(self.gear[k]),
-            float(self.omega_d_radps[k]),
-            float(self.tau_d_nm[k]),
-            float(self.p_d_w[k]),
-            float(self.p_l_w[k]),
-            float(self.omega_ice_radps[k]),
-            bool(self.clutch_slipping[k]),
-        )
+        cols = (self.t_s, self.dt_s, self.speed_mps, self.accel_mps2, self.grade)
+        t, dt, v, acc, grade = (float(c[k]) for c in cols)
+        cols = (self.omega_d_radps, self.tau_d_nm, self.p_d_w, self.p_l_w, self.omega_ice_radps)
+        w_d, tau_d, p_d, p_l, w_ice = (float(c[k]) for c in cols)
+        gear, slip = int(self.gear[k]), bool(self.clutch_slipping[k])
+        return Demand(k, t, dt, v, acc, grade, gear, w_d, tau_d, p_d, p_l, w_ice, slip)
 
     def steps(self) -> list[Demand]:
         return [self.at(k) for k in range(self.n_steps)]
