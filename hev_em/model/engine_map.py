@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from hev_em.model.convex import lower_hull
 from hev_em.model.params import EngineMapParams
 
 FloatArray = npt.NDArray[np.float64]
@@ -148,21 +149,6 @@ class ELine:
         return float(self.omega_radps[k])
 
 
-def _lower_hull(x: FloatArray, y: FloatArray) -> npt.NDArray[np.intp]:
-    """Indices of the lower convex hull of points sorted by x (monotone chain)."""
-    hull: list[int] = []
-    for k in range(x.size):
-        while len(hull) >= 2:
-            i, j = hull[-2], hull[-1]
-            # Drop j if it lies on or above the chord i -> k.
-            if (y[j] - y[i]) * (x[k] - x[i]) >= (y[k] - y[i]) * (x[j] - x[i]):
-                hull.pop()
-            else:
-                break
-        hull.append(k)
-    return np.asarray(hull, dtype=np.intp)
-
-
 @dataclass(frozen=True)
 class ConvexFuelFit:
     """Convex PWL fuel of P_m >= 0 (engine on); breakpoints for the exact law."""
@@ -200,7 +186,7 @@ def convex_fit(eline: ELine, tol_gps: float = DEFAULT_FIT_TOL_GPS) -> ConvexFuel
     chords lie above the hull, by at most tol_gps at the vertices.
     """
     x, y = eline.p_m_w, eline.fuel_gps
-    hull = _lower_hull(x, y)
+    hull = lower_hull(x, y)
     hx, hy = x[hull], y[hull]
     keep = [0, hx.size - 1]
     while True:

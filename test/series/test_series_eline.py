@@ -9,7 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hev_em.model.engine_map import ELine, EngineMap, _lower_hull, convex_fit
+from hev_em.model.convex import lower_hull
+from hev_em.model.engine_map import ELine, EngineMap, convex_fit
 from hev_em.model.params import EngineMapParams, load_vehicle
 from hev_em.model.series_hybrid import SeriesHybrid, fit_report
 
@@ -85,7 +86,7 @@ def test_fit_error_against_the_eline_is_as_stated() -> None:
     rep = fit_report(MODEL)
     assert rep["max_rel_in_generator_range"] <= FIT_REL
     # Thinning lifts the fit above the hull by no more than its tolerance (2e-3 g/s).
-    hull = _lower_hull(ELINE.p_m_w, ELINE.fuel_gps)
+    hull = lower_hull(ELINE.p_m_w, ELINE.fuel_gps)
     hull_f = np.interp(ELINE.p_m_w, ELINE.p_m_w[hull], ELINE.fuel_gps[hull])
     lift = FIT.fuel_rate_array_gps(ELINE.p_m_w) - hull_f
     assert lift.min() >= -1e-12 and lift.max() <= 2e-3 + 1e-12
@@ -96,7 +97,7 @@ def test_fit_error_against_the_eline_is_as_stated() -> None:
 def test_lower_hull_and_thinning_on_a_known_curve() -> None:
     x = np.linspace(0.0, 4.0, 401)
     y = (x - 2.0) ** 2 + 0.05 * np.sin(8.0 * x)  # convex trend with a ripple
-    hull = _lower_hull(x, y)
+    hull = lower_hull(x, y)
     hx, hy = x[hull], y[hull]
     assert np.all(np.diff(np.diff(hy) / np.diff(hx)) >= -1e-12)  # convex
     assert np.all(np.interp(x, hx, hy) <= y + 1e-12)
