@@ -7,7 +7,8 @@ from hev_em.model.topology import Topology
 
 
 def make_topology(vehicle: VehicleParams) -> Topology:
-    """ParallelHybrid for 'parallel'; the others once they exist."""
+    """ParallelHybrid ('parallel'), SeriesHybrid ('series') or PowerSplitHybrid
+    ('series_parallel')."""
     if vehicle.topology == "parallel":
         from hev_em.model.parallel_hybrid import ParallelHybrid
 
@@ -20,4 +21,4 @@ def make_topology(vehicle: VehicleParams) -> Topology:
         from hev_em.model.power_split import PowerSplitHybrid
 
         return PowerSplitHybrid(vehicle)
-    raise ConfigError(f"{vehicle.name}: key 'topology': '{vehicle.topology}' is not supported yet")
+    raise ConfigError(f"{vehicle.name}: key 'topology': '{vehicle.topology}' is not supported")

@@ -130,37 +130,8 @@ class ParallelHybrid:
         return lo, max(lo, hi)
 
     # -- the Topology protocol (hev_em.model.topology) ------------------------------
-    def engine_on_context(self, d: Demand) -> tuple[FuelLine, float]:
-        return self.engine_line(d), self.split_power_w(d, True)
-
-    def engine_on_limits_w(
-        self, d: Demand, e_s_j: float, ctx: tuple[FuelLine, float]
-    ) -> tuple[float, float] | None:
-        line, p_split = ctx
-        lo_s, hi_s = self.p_s_battery_limits_w(d, e_s_j)
-        em_lo, em_hi = self.p_em_limits_engine_on(d, p_split, line)
-        lo = max(lo_s, self.p_s_from_p_em(em_lo, d.p_l_w))
-        hi = min(hi_s, self.p_s_from_p_em(em_hi, d.p_l_w))
-        if lo > hi + BOUND_TOL_W:
-            return None
-        return lo, max(lo, hi)
-
-    def engine_on_kinks_w(self, d: Demand, ctx: tuple[FuelLine, float]) -> tuple[float, ...]:
-        line, p_split = ctx
-        return (
-            0.0,  # battery, eq. (24)
-            self.battery.internal_from_terminal(-d.p_l_w),  # P_e = 0, eq. (7)
-            self.p_s_from_p_em(line.p_m1_w - p_split, d.p_l_w),  # fuel cut-off, eq. (33)
-            self.p_s_from_p_em(line.p_m2_w - p_split, d.p_l_w),  # enrichment, eq. (33)
-        )
-
-    def engine_on_fuel_gps(self, d: Demand, p_s_w: float, ctx: tuple[FuelLine, float]) -> float:
-        line, p_split = ctx
-        return line.fuel_rate_gps(max(line.p_m1_w, p_split + self.p_em_from_p_s(p_s_w, d.p_l_w)))
-
-    def zero_fuel_limit_w(self, d: Demand, ctx: tuple[FuelLine, float]) -> float:
-        line, p_split = ctx
-        return self.p_s_from_p_em(line.p_m1_w - p_split, d.p_l_w)
+    def engine_on_context(self, d: Demand) -> ParallelEngineOn:
+        return ParallelEngineOn(self, d)
 
     def engine_off_limits_w(self, d: Demand, e_s_j: float) -> tuple[float, float] | None:
         em = self.feasible_p_em_w(d, e_s_j, engine_on=False)
@@ -201,3 +172,42 @@ class ParallelHybrid:
             return Actuators(min(max(p_em, self.mg.p_em_min_w), self.mg.p_em_max_w)), True
         lo, hi = interval
         return Actuators(min(max(p_em, lo), hi)), not (lo <= p_em <= hi)
+
+
+class ParallelEngineOn:
+    """phi(P_s) of one tick (EngineOnTick): the fuel line (33) at the tick's engine speed,
+    P_m = P_split + P_em (14), P_em from P_s through (24), (28), (7)."""
+
+    __slots__ = ("_m", "_d", "line", "p_split_w")
+
+    def __init__(self, model: ParallelHybrid, d: Demand) -> None:
+        self._m, self._d = model, d
+        self.line = model.engine_line(d)
+        self.p_split_w = model.split_power_w(d, True)
+
+    def limits_w(self, e_s_j: float) -> tuple[float, float] | None:
+        m, d = self._m, self._d
+        lo_s, hi_s = m.p_s_battery_limits_w(d, e_s_j)
+        em_lo, em_hi = m.p_em_limits_engine_on(d, self.p_split_w, self.line)
+        lo = max(lo_s, m.p_s_from_p_em(em_lo, d.p_l_w))
+        hi = min(hi_s, m.p_s_from_p_em(em_hi, d.p_l_w))
+        if lo > hi + BOUND_TOL_W:
+            return None
+        return lo, max(lo, hi)
+
+    def kinks_w(self) -> tuple[float, ...]:
+        m, d, line, p_split = self._m, self._d, self.line, self.p_split_w
+        return (
+            0.0,  # battery, eq. (24)
+            m.battery.internal_from_terminal(-d.p_l_w),  # P_e = 0, eq. (7)
+            m.p_s_from_p_em(line.p_m1_w - p_split, d.p_l_w),  # fuel cut-off, eq. (33)
+            m.p_s_from_p_em(line.p_m2_w - p_split, d.p_l_w),  # enrichment, eq. (33)
+        )
+
+    def fuel_gps(self, p_s_w: float) -> float:
+        line = self.line
+        p_em = self._m.p_em_from_p_s(p_s_w, self._d.p_l_w)
+        return line.fuel_rate_gps(max(line.p_m1_w, self.p_split_w + p_em))
+
+    def zero_fuel_limit_w(self) -> float:
+        return self._m.p_s_from_p_em(self.line.p_m1_w - self.p_split_w, self._d.p_l_w)

@@ -1,7 +1,8 @@
 """Vehicle parameters as data: a YAML file validated once at load.
 
-The schema mirrors the paper's Table I (lost in the extraction, see
-`config/p_hev_midsize.yaml` for the values and their sources) plus the
+The schema mirrors the paper's Table I (its values are not in the paper's
+text we have: `config/p_hev_midsize.yaml` gives the values used and their
+sources) plus the
 set-up of section VI. Every field is SI; a bad key is a ConfigError that
 names it, never a traceback.
 """

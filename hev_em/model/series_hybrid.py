@@ -81,8 +81,10 @@ class SeriesHybrid:
         self._fit_p = [float(x) for x in self.fit.p_m_w]
         self._fit_f = [float(x) for x in self.fit.fuel_gps]
         self._fit_s = [float(x) for x in self.fit.slopes_gpj]
+        #: Engine-on fuel at P_m = 0 (idle on the e-line).
+        self.idle_fuel_gps = self._fit_f[0]
         #: Generator electric power at each fit breakpoint inside the generator range.
-        self._kink_p_g_w = tuple(
+        self.kink_p_g_w = tuple(
             self.generator.elec_from_mech(p) for p in self._fit_p if 0.0 < p < self.p_gm_max_w
         )
 
@@ -124,9 +126,10 @@ class SeriesHybrid:
         """Inverse: Q = P_b + P_L with P_b from (24)."""
         return self.battery.terminal_from_internal(p_s_w) + p_l_w
 
-    def _clip_to_battery(
+    def clip_to_battery(
         self, d: Demand, e_s_j: float, lo: float, hi: float
     ) -> tuple[float, float] | None:
+        """[lo, hi] within the battery's P_s bounds (40) and the SOE window; None if empty."""
         b_lo, b_hi = self.battery.p_s_limits_w(e_s_j, d.dt_s)
         lo, hi = max(lo, b_lo), min(hi, b_hi)
         if lo > hi + BOUND_TOL_W:
@@ -164,41 +167,14 @@ class SeriesHybrid:
         return p_g, p_e2
 
     # -- the Topology protocol (hev_em.model.topology) ----------------------------------
-    def engine_on_context(self, d: Demand) -> Traction:
-        return self.traction(d)
-
-    def engine_on_limits_w(
-        self, d: Demand, e_s_j: float, ctx: Traction
-    ) -> tuple[float, float] | None:
-        e_lo, e_hi, _ = ctx
-        g_max = self.generator.elec_from_mech(self.p_gm_max_w)
-        lo = self.p_s_from_q(e_lo, d.p_l_w)  # generator idle, least regeneration
-        hi = self.p_s_from_q(e_hi + g_max, d.p_l_w)  # full regeneration and generator
-        return self._clip_to_battery(d, e_s_j, lo, hi)
-
-    def engine_on_kinks_w(self, d: Demand, ctx: Traction) -> tuple[float, ...]:
-        _, e_hi, _ = ctx
-        return (
-            0.0,  # battery, eq. (24)
-            self.p_s_from_q(e_hi, d.p_l_w),  # generator starts: P_g = 0
-            *(self.p_s_from_q(e_hi + p_g, d.p_l_w) for p_g in self._kink_p_g_w),  # e-line fit
-        )
-
-    def engine_on_fuel_gps(self, d: Demand, p_s_w: float, ctx: Traction) -> float:
-        _, e_hi, _ = ctx
-        p_g = max(0.0, self.q_from_p_s(p_s_w, d.p_l_w) - e_hi)
-        return self.fuel_rate_gps(self.generator.mech_from_elec(p_g))
-
-    def zero_fuel_limit_w(self, d: Demand, ctx: Traction) -> float:
-        if self._fit_f[0] > 0.0:  # a running engine always burns its idle fuel
-            return -math.inf
-        return self.p_s_from_q(ctx[1], d.p_l_w)
+    def engine_on_context(self, d: Demand) -> SeriesEngineOn:
+        return SeriesEngineOn(self, d)
 
     def engine_off_limits_w(self, d: Demand, e_s_j: float) -> tuple[float, float] | None:
         e_lo, e_hi, _ = self.traction(d)
         lo = self.p_s_from_q(e_lo, d.p_l_w)
         hi = lo if e_hi == e_lo else self.p_s_from_q(e_hi, d.p_l_w)
-        return self._clip_to_battery(d, e_s_j, lo, hi)
+        return self.clip_to_battery(d, e_s_j, lo, hi)
 
     def actuators(self, d: Demand, engine_on: bool, p_s_w: float) -> Actuators:
         p_g, p_e2 = self._split(d, engine_on, p_s_w)
@@ -217,7 +193,7 @@ class SeriesHybrid:
         feasible P_s; None when no P_s is feasible for this S.
         """
         interval = (
-            self.engine_on_limits_w(d, e_s_j, self.traction(d))
+            self.engine_on_context(d).limits_w(e_s_j)
             if engine_on
             else self.engine_off_limits_w(d, e_s_j)
         )
@@ -257,7 +233,7 @@ class SeriesHybrid:
         least discharge its limits allow. With no feasible P_s at all (demand beyond
         generator plus battery), the generator runs at its limit and the result is flagged.
         """
-        interval = self.engine_on_limits_w(d, e_s_j, self.traction(d))
+        interval = self.engine_on_context(d).limits_w(e_s_j)
         beyond = self.traction(d)[2]
         if interval is None:
             t = self.traction_mech_w(d)[0]
@@ -265,6 +241,45 @@ class SeriesHybrid:
         lo, hi = interval
         p_s = min(max(0.0, lo), hi)
         return self.actuators(d, True, p_s), beyond or not (lo <= 0.0 <= hi)
+
+
+class SeriesEngineOn:
+    """phi(P_s) of one tick (EngineOnTick): the generator takes what Q = P_b + P_L asks
+    beyond the traction motor's regeneration, the engine burns the e-line fit (4) of it."""
+
+    __slots__ = ("_m", "_d", "traction")
+
+    def __init__(self, model: SeriesHybrid, d: Demand) -> None:
+        self._m, self._d = model, d
+        self.traction = model.traction(d)
+
+    def limits_w(self, e_s_j: float) -> tuple[float, float] | None:
+        m, d = self._m, self._d
+        e_lo, e_hi, _ = self.traction
+        g_max = m.generator.elec_from_mech(m.p_gm_max_w)
+        lo = m.p_s_from_q(e_lo, d.p_l_w)  # generator idle, least regeneration
+        hi = m.p_s_from_q(e_hi + g_max, d.p_l_w)  # full regeneration and generator
+        return m.clip_to_battery(d, e_s_j, lo, hi)
+
+    def kinks_w(self) -> tuple[float, ...]:
+        m, p_l = self._m, self._d.p_l_w
+        e_hi = self.traction[1]
+        return (
+            0.0,  # battery, eq. (24)
+            m.p_s_from_q(e_hi, p_l),  # generator starts: P_g = 0
+            *(m.p_s_from_q(e_hi + p_g, p_l) for p_g in m.kink_p_g_w),  # e-line fit
+        )
+
+    def fuel_gps(self, p_s_w: float) -> float:
+        m = self._m
+        p_g = max(0.0, m.q_from_p_s(p_s_w, self._d.p_l_w) - self.traction[1])
+        return m.fuel_rate_gps(m.generator.mech_from_elec(p_g))
+
+    def zero_fuel_limit_w(self) -> float:
+        m = self._m
+        if m.idle_fuel_gps > 0.0:  # a running engine always burns its idle fuel
+            return -math.inf
+        return m.p_s_from_q(self.traction[1], self._d.p_l_w)
 
 
 def fit_report(model: SeriesHybrid) -> dict[str, float]:

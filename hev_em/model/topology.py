@@ -5,7 +5,9 @@ internal battery power P_s, and the engine-on signal S (paper, sec. V): with
 the engine on the fuel is convex and piecewise linear in P_s between known
 kinks, with the engine off P_s ranges over an interval at zero fuel. The law
 (51)-(61), the PI lambda, the plant and the DP only use this protocol, so a
-topology is added by implementing it once.
+topology is added by implementing it once. The engine-on fuel of a tick is an
+EngineOnTick (`Topology.engine_on_context(d)`): what the tick's limits, kinks
+and fuel share (engine line, split, envelope) is computed once per tick.
 
 Sign conventions of the paper: MG powers + = generator, battery + = charging.
 """
@@ -13,7 +15,7 @@ Sign conventions of the paper: MG powers + = generator, battery + = charging.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, NamedTuple, Protocol
+from typing import NamedTuple, Protocol
 
 from hev_em.model.battery import Battery
 from hev_em.model.demand import Demand
@@ -54,30 +56,36 @@ class Actuators(NamedTuple):
     p_em2_w: float = 0.0
 
 
+class EngineOnTick(Protocol):
+    """The engine-on fuel phi(P_s) of one tick (44), (51): convex and piecewise linear
+    in P_s between known kinks, on an interval set by (38)-(40) and the SOE window."""
+
+    def limits_w(self, e_s_j: float) -> tuple[float, float] | None:
+        """P_s interval with the engine on at stored energy E_s: bounds (38)-(40) and the
+        SOE window; None if S = 1 is infeasible."""
+        ...
+
+    def kinks_w(self) -> tuple[float, ...]:
+        """P_s where phi changes slope (the law's candidates besides the bounds, (53))."""
+        ...
+
+    def fuel_gps(self, p_s_w: float) -> float:
+        """phi(P_s), the fuel rate with the engine on."""
+        ...
+
+    def zero_fuel_limit_w(self) -> float:
+        """Largest P_s reached at zero fuel with the engine on (braking); -inf if none."""
+        ...
+
+
 class Topology(Protocol):
     """The interface of a drive train (see module doc)."""
 
     vehicle: VehicleParams
     battery: Battery
 
-    def engine_on_context(self, d: Demand) -> Any:
-        """Per-tick precomputation shared by the calls below (engine line, split...)."""
-        ...
-
-    def engine_on_limits_w(self, d: Demand, e_s_j: float, ctx: Any) -> tuple[float, float] | None:
-        """P_s interval with the engine on: bounds (38)-(40) and the SOE window."""
-        ...
-
-    def engine_on_kinks_w(self, d: Demand, ctx: Any) -> tuple[float, ...]:
-        """P_s where the engine-on fuel changes slope."""
-        ...
-
-    def engine_on_fuel_gps(self, d: Demand, p_s_w: float, ctx: Any) -> float:
-        """Fuel rate at P_s with the engine on (convex, piecewise linear in P_s)."""
-        ...
-
-    def zero_fuel_limit_w(self, d: Demand, ctx: Any) -> float:
-        """Largest P_s reached at zero fuel with the engine on (braking); -inf if none."""
+    def engine_on_context(self, d: Demand) -> EngineOnTick:
+        """The engine-on fuel of this tick (engine line, split, ... computed once)."""
         ...
 
     def engine_off_limits_w(self, d: Demand, e_s_j: float) -> tuple[float, float] | None:
@@ -90,12 +98,12 @@ class Topology(Protocol):
 
     def apply(
         self, d: Demand, e_s_j: float, engine_on: bool, act: Actuators
-    ) -> tuple[Any, bool, str] | None:
+    ) -> tuple[PowerFlow, bool, str] | None:
         """(PowerFlow, clamped, reason) of a command, clamped onto its bounds; None if it
         cannot be made feasible (the plant then falls back)."""
         ...
 
-    def flow_of(self, d: Demand, engine_on: bool, act: Actuators) -> Any:
+    def flow_of(self, d: Demand, engine_on: bool, act: Actuators) -> PowerFlow:
         """The PowerFlow of set-points taken as they are (no bounds check)."""
         ...
 

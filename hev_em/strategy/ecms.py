@@ -25,10 +25,9 @@ cheaper.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 from hev_em.model.demand import Demand
-from hev_em.model.topology import Actuators, Topology
+from hev_em.model.topology import Actuators, EngineOnTick, Topology
 from hev_em.strategy.modes import Mode, ModeSet, classify
 
 #: Absolute cost tolerance (g/s) under which two candidates count as a tie.
@@ -61,8 +60,8 @@ class EcmsLaw:
         """Feasible P_s with the engine on, eq. (52), mode exclusion included."""
         return self._interval(d, e_s_j, self.plant.engine_on_context(d))
 
-    def _interval(self, d: Demand, e_s_j: float, ctx: Any) -> tuple[float, float] | None:
-        interval = self.plant.engine_on_limits_w(d, e_s_j, ctx)
+    def _interval(self, d: Demand, e_s_j: float, tick: EngineOnTick) -> tuple[float, float] | None:
+        interval = tick.limits_w(e_s_j)
         m = self.modes
         if interval is None or (m.ma and m.c and m.r):
             return interval
@@ -70,7 +69,7 @@ class EcmsLaw:
         m_lo = lo if m.ma else max(lo, 0.0)
         m_hi = hi
         if not m.c:  # only what braking gives at zero fuel may charge
-            m_hi = min(m_hi, max(0.0, self.plant.zero_fuel_limit_w(d, ctx)))
+            m_hi = min(m_hi, max(0.0, tick.zero_fuel_limit_w()))
         if not m.r and d.p_d_w < 0.0:
             m_hi = min(m_hi, 0.0)
         if m_lo > m_hi:  # exclusion infeasible here: keep the battery as idle as allowed
@@ -80,33 +79,29 @@ class EcmsLaw:
 
     def engine_on_cost(self, d: Demand, p_s_w: float, lam: float) -> tuple[float, float]:
         """(phi - lambda*P_s, phi) at P_s with the engine on, eq. (44), (51)."""
-        fuel = self.plant.engine_on_fuel_gps(d, p_s_w, self.plant.engine_on_context(d))
+        fuel = self.plant.engine_on_context(d).fuel_gps(p_s_w)
         return fuel - lam * p_s_w, fuel
 
     def engine_on_candidates(self, d: Demand, lo: float, hi: float) -> list[float]:
         """The kinks of phi inside [lo, hi] and the bounds."""
-        return self._candidates(d, lo, hi, self.plant.engine_on_context(d))
-
-    def _candidates(self, d: Demand, lo: float, hi: float, ctx: Any) -> list[float]:
-        return [lo, hi, *(k for k in self.plant.engine_on_kinks_w(d, ctx) if lo < k < hi)]
+        return _candidates(lo, hi, self.plant.engine_on_context(d))
 
     def solve_engine_on(self, d: Demand, e_s_j: float, lam: float) -> Decision | None:
         """Eq. (51)-(53), exactly: the best of the candidates, ties by the stated rule."""
-        pt = self.plant
-        ctx = pt.engine_on_context(d)
-        interval = self._interval(d, e_s_j, ctx)
+        tick = self.plant.engine_on_context(d)
+        interval = self._interval(d, e_s_j, tick)
         if interval is None:
             return None
         best_cost, best_fuel, best_p = 0.0, 0.0, 0.0
         first = True
-        for p in self._candidates(d, interval[0], interval[1], ctx):
-            fuel = pt.engine_on_fuel_gps(d, p, ctx)
+        for p in _candidates(interval[0], interval[1], tick):
+            fuel = tick.fuel_gps(p)
             cost = fuel - lam * p
             if first or cost < best_cost - TIE_TOL_GPS:
                 best_cost, best_fuel, best_p, first = cost, fuel, p, False
             elif cost <= best_cost + TIE_TOL_GPS and (abs(p), p) < (abs(best_p), best_p):
                 best_cost, best_fuel, best_p = cost, fuel, p
-        act = pt.actuators(d, True, best_p)
+        act = self.plant.actuators(d, True, best_p)
         mode = classify(True, d.p_d_w, best_p, best_fuel)
         return Decision(True, best_p, act.p_em_w, best_cost, best_fuel, mode, True, act)
 
@@ -146,6 +141,11 @@ class EcmsLaw:
         if on is not None:
             return on
         return safe_decision(self.plant, d, e_s_j)
+
+
+def _candidates(lo: float, hi: float, tick: EngineOnTick) -> list[float]:
+    """The bounds and the kinks of phi strictly inside them, eq. (53)."""
+    return [lo, hi, *(k for k in tick.kinks_w() if lo < k < hi)]
 
 
 def safe_decision(plant: Topology, d: Demand, e_s_j: float | None = None) -> Decision:

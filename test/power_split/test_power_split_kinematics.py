@@ -13,11 +13,8 @@ from hypothesis import strategies as st
 from hev_em.model.demand import Demand
 from hev_em.model.factory import make_topology
 from hev_em.model.params import load_vehicle
-from hev_em.model.power_split import (
-    PowerSplitHybrid,
-    engine_point_from_powers,
-    powers_from_engine_point,
-)
+from hev_em.model.power_split import PowerSplitHybrid
+from hev_em.model.power_split_kinematics import engine_point_from_powers, powers_from_engine_point
 from hev_em.model.topology import Actuators
 
 VEHICLE = load_vehicle(Path(__file__).resolve().parents[2] / "config" / "sp_hev.yaml")
@@ -130,7 +127,7 @@ def test_braking_below_the_regen_share_idles_the_engine() -> None:
     act = Actuators(5000.0, 0.0, 5000.0)  # MG2 takes 5 kW only
     g = MODEL.gear_state(d, True, act)
     assert g.tau_c_nm == 0.0 and g.p_split_w == -5000.0
-    assert g.omega_c_radps == MODEL.zero_torque_speed(d.omega_d_radps)
+    assert g.omega_c_radps == MODEL.kinematics.zero_torque_speed(d.omega_d_radps)
     f = MODEL.flow_of(d, True, act)
     assert f.p_brake_w == pytest.approx(25e3) and f.p_m_w == 0.0
 

@@ -12,7 +12,8 @@ from hypothesis import strategies as st
 
 from hev_em.model.demand import Demand
 from hev_em.model.params import load_vehicle
-from hev_em.model.power_split import PowerSplitHybrid, powers_from_engine_point
+from hev_em.model.power_split import PowerSplitHybrid
+from hev_em.model.power_split_kinematics import powers_from_engine_point
 from hev_em.model.topology import Actuators
 from hev_em.strategy.ecms import EcmsLaw
 from hev_em.strategy.modes import Mode
@@ -90,10 +91,11 @@ def test_engine_on_branch_is_the_grid_minimum_of_its_phi(d: Demand, soe: float, 
     assert dec is not None
     lo, hi = interval
     assert lo - 1e-9 <= dec.p_s_w <= hi + 1e-9
-    ctx = MODEL.engine_on_context(d)
+    ctx = MODEL.envelope(d)
     assert ctx is not None
+    tick = MODEL.engine_on_context(d)
     grid = np.linspace(lo, hi, GRID_POINTS)
-    phi = np.array([MODEL.engine_on_fuel_gps(d, float(p), ctx) for p in grid])
+    phi = np.array([tick.fuel_gps(float(p)) for p in grid])
     costs = phi - lam * grid
     tol = 1e-9 * max(1.0, abs(dec.cost_gps))
     # phi is convex and nondecreasing (what the exact law and the DP rely on) ...
@@ -140,7 +142,7 @@ def test_standstill_means_engine_off(soe: float, lam: float, p_l: float) -> None
     """omega_d = 0 implies S = 0 (paper, V.B), unless the battery cannot feed P_L."""
     d = demand(0.0, 0.0, p_l)
     e_s = soe * MODEL.battery.e_cap_j
-    assert MODEL.engine_on_context(d) is None
+    assert MODEL.envelope(d) is None
     assert LAW.engine_on_interval_w(d, e_s) is None
     dec = LAW.decide(d, e_s, lam)
     off = MODEL.engine_off_limits_w(d, e_s)
@@ -213,7 +215,7 @@ def test_phi_against_a_brute_force_inner_minimum(v_mps: float, force_n: float) -
     """phi is a lower bound of every physical point up to the speed grid's resolution, and
     the inner minimum lies at most HULL_GAP above phi (the stated gap bound)."""
     d = demand(v_mps, force_n)
-    ctx = MODEL.engine_on_context(d)
+    ctx = MODEL.envelope(d)
     assert ctx is not None and ctx.hull_p_s_w is not None and ctx.hull_fuel_gps is not None
     hp, hf = ctx.hull_p_s_w, ctx.hull_fuel_gps
     ps, fu = _brute_force(d)
@@ -238,7 +240,7 @@ def test_phi_against_a_brute_force_inner_minimum(v_mps: float, force_n: float) -
 def test_phi_grows_coarser_with_the_speed_step_only_a_little() -> None:
     d = demand(20.0, 500.0)
     fine = PowerSplitHybrid(VEHICLE, speed_step_radps=0.5)
-    c, cf = MODEL.engine_on_context(d), fine.engine_on_context(d)
+    c, cf = MODEL.envelope(d), fine.envelope(d)
     assert c is not None and cf is not None
     assert c.hull_p_s_w is not None and c.hull_fuel_gps is not None
     assert cf.hull_p_s_w is not None and cf.hull_fuel_gps is not None
@@ -275,7 +277,7 @@ def test_a_command_past_the_soe_window_is_clamped_onto_it() -> None:
     d = demand(15.0, 600.0)
     bat = MODEL.battery
     e_s = bat.e_max_j - 2000.0  # 2 kJ below the top: P_s <= 2 kW this step
-    ctx = MODEL.engine_on_context(d)
+    ctx = MODEL.envelope(d)
     assert ctx is not None
     act = MODEL.actuators(d, True, 15e3)  # charge 15 kW
     out = MODEL.apply(d, e_s, True, act)
@@ -302,10 +304,10 @@ def test_safe_actuators_hold_the_battery_idle() -> None:
 
 def test_powers_from_engine_point_realise_the_envelope_point() -> None:
     d = demand(18.0, 500.0)
-    ctx = MODEL.engine_on_context(d)
+    ctx = MODEL.envelope(d)
     assert ctx is not None and ctx.hull_p_s_w is not None
     for p in np.linspace(ctx.hull_p_s_w[0], ctx.hull_p_s_w[-1], 37):
-        pt = MODEL.envelope_point(ctx, float(p))
+        pt = ctx.point(float(p))
         assert pt is not None
         w, tau, fuel, _ = pt
         p_em1, p_em2 = powers_from_engine_point(MODEL.z, d.omega_d_radps, ctx.p_split_w, w, tau)

@@ -88,7 +88,7 @@ def test_engine_on_fuel_is_convex_and_nondecreasing_in_p_s(d: Demand, soe: float
     assert np.all(np.diff(f, 2) >= -scale)
     # Between kinks phi is affine: midpoints of neighbouring kinks lie on their chord.
     lo, hi = interval
-    kinks = MODEL.engine_on_kinks_w(d, MODEL.traction(d))
+    kinks = MODEL.engine_on_context(d).kinks_w()
     pts = sorted({lo, hi, *(k for k in kinks if lo < k < hi)})
     for a, b in zip(pts, pts[1:], strict=False):
         if b - a < 1e-3:
@@ -103,7 +103,7 @@ def test_command_respects_every_bound(d: Demand, soe: float, lam: float) -> None
     e_s = soe * MODEL.battery.e_cap_j
     dec = LAW.decide(d, e_s, lam)
     if dec.mode == Mode.FALLBACK:  # only when no command is feasible at all
-        assert MODEL.engine_on_limits_w(d, e_s, MODEL.traction(d)) is None
+        assert MODEL.engine_on_context(d).limits_w(e_s) is None
         return
     assert dec.actuators is not None
     applied = MODEL.apply(d, e_s, dec.engine_on, dec.actuators)
@@ -168,16 +168,17 @@ def test_engine_on_while_braking_regenerates_before_the_generator() -> None:
     e_s = 0.6 * MODEL.battery.e_cap_j
     brake = make_demand(15.0, -2000.0, 300.0)
     ctx = MODEL.traction(brake)
-    lo, hi = MODEL.engine_on_limits_w(brake, e_s, ctx) or (np.nan, np.nan)
+    tick = MODEL.engine_on_context(brake)
+    lo, hi = tick.limits_w(e_s) or (np.nan, np.nan)
     idle_fuel = MODEL.fuel_rate_gps(0.0)
     full_regen = MODEL.p_s_from_q(ctx[1], brake.p_l_w)
-    assert MODEL.engine_on_fuel_gps(brake, lo, ctx) == idle_fuel
-    assert MODEL.engine_on_fuel_gps(brake, full_regen, ctx) == idle_fuel
-    assert MODEL.engine_on_fuel_gps(brake, 0.5 * (full_regen + hi), ctx) > idle_fuel
+    assert tick.fuel_gps(lo) == idle_fuel
+    assert tick.fuel_gps(full_regen) == idle_fuel
+    assert tick.fuel_gps(0.5 * (full_regen + hi)) > idle_fuel
     act = MODEL.actuators(brake, True, 0.5 * (lo + full_regen))
     assert act.p_em1_w == 0.0 and 0.0 < act.p_em2_w < 18000.0
     # Mode exclusion without C: the running engine charges nothing (it always burns fuel).
-    assert MODEL.zero_fuel_limit_w(brake, ctx) == -np.inf
+    assert tick.zero_fuel_limit_w() == -np.inf
     no_c = EcmsLaw(MODEL, ModeSet.parse("MA,MO,R"))
     interval = no_c.engine_on_interval_w(brake, e_s)
     assert interval is not None and interval[1] <= 0.0
