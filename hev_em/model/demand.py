@@ -9,6 +9,7 @@ that interval, so that sum(P_d * dt) is exactly the road-load work.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import numpy.typing as npt
@@ -63,12 +64,17 @@ class DemandSeries:
     def n_steps(self) -> int:
         return int(self.t_s.size)
 
+    @cached_property
+    def _float_rows(self) -> FloatArray:
+        """The float fields of Demand, one row per step (at() reads a row at once)."""
+        return np.column_stack(
+            [self.t_s, self.dt_s, self.speed_mps, self.accel_mps2, self.grade]
+            + [self.omega_d_radps, self.tau_d_nm, self.p_d_w, self.p_l_w, self.omega_ice_radps]
+        )
+
     def at(self, k: int) -> Demand:
         """The demand of step k as plain floats (the hot loop works on these)."""
-        cols = (self.t_s, self.dt_s, self.speed_mps, self.accel_mps2, self.grade)
-        t, dt, v, acc, grade = (float(c[k]) for c in cols)
-        cols = (self.omega_d_radps, self.tau_d_nm, self.p_d_w, self.p_l_w, self.omega_ice_radps)
-        w_d, tau_d, p_d, p_l, w_ice = (float(c[k]) for c in cols)
+        t, dt, v, acc, grade, w_d, tau_d, p_d, p_l, w_ice = self._float_rows[k].tolist()
         gear, slip = int(self.gear[k]), bool(self.clutch_slipping[k])
         return Demand(k, t, dt, v, acc, grade, gear, w_d, tau_d, p_d, p_l, w_ice, slip)
 
