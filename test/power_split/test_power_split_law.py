@@ -19,7 +19,8 @@ from topologies.bounds import within_bounds
 
 from hev_em.model.demand import Demand
 from hev_em.model.params import load_vehicle
-from hev_em.model.power_split import PowerSplitHybrid, powers_from_engine_point
+from hev_em.model.power_split import PowerSplitHybrid
+from hev_em.model.power_split_kinematics import powers_from_engine_point
 from hev_em.model.topology import Actuators
 from hev_em.strategy.ecms import EcmsLaw
 from hev_em.strategy.modes import Mode
@@ -61,7 +62,7 @@ def test_the_law_lands_on_physical_points(d: Demand, soe: float, lam: float) -> 
     dec = LAW.solve_engine_on(d, soe * MODEL.battery.e_cap_j, lam)
     if dec is None:
         return
-    ctx = probe.engine_on_context(MODEL, d)
+    ctx = MODEL.envelope(d)
     assert ctx is not None and ctx.hull_p_s_w is not None
     realised = MODEL.envelope_fuel_gps(d, dec.p_s_w)
     if np.min(np.abs(ctx.hull_p_s_w - dec.p_s_w)) <= 1e-6:
@@ -76,7 +77,7 @@ def test_standstill_means_engine_off(soe: float, lam: float, p_l: float) -> None
     """omega_d = 0 implies S = 0 (paper, V.B), unless the battery cannot feed P_L."""
     d = demand(0.0, 0.0, p_l)
     e_s = soe * MODEL.battery.e_cap_j
-    assert not probe.engine_can_run(MODEL, d)
+    assert MODEL.envelope(d) is None
     assert LAW.engine_on_interval_w(d, e_s) is None
     dec = LAW.decide(d, e_s, lam)
     off = probe.engine_off_interval(MODEL, d, e_s)
@@ -149,7 +150,7 @@ def test_phi_against_a_brute_force_inner_minimum(v_mps: float, force_n: float) -
     """phi is a lower bound of every physical point up to the speed grid's resolution, and
     the inner minimum lies at most HULL_GAP above phi (the stated gap bound)."""
     d = demand(v_mps, force_n)
-    ctx = probe.engine_on_context(MODEL, d)
+    ctx = MODEL.envelope(d)
     assert ctx is not None
     assert ctx.hull_p_s_w is not None and ctx.hull_fuel_gps is not None
     hp, hf = ctx.hull_p_s_w, ctx.hull_fuel_gps
@@ -175,7 +176,7 @@ def test_phi_against_a_brute_force_inner_minimum(v_mps: float, force_n: float) -
 def test_phi_grows_coarser_with_the_speed_step_only_a_little() -> None:
     d = demand(20.0, 500.0)
     fine = PowerSplitHybrid(VEHICLE, speed_step_radps=0.5)
-    c, cf = probe.engine_on_context(MODEL, d), probe.engine_on_context(fine, d)
+    c, cf = MODEL.envelope(d), fine.envelope(d)
     assert c is not None and cf is not None
     assert c.hull_p_s_w is not None and c.hull_fuel_gps is not None
     assert cf.hull_p_s_w is not None and cf.hull_fuel_gps is not None
@@ -212,7 +213,7 @@ def test_a_command_past_the_soe_window_is_clamped_onto_it() -> None:
     d = demand(15.0, 600.0)
     bat = MODEL.battery
     e_s = bat.e_max_j - 2000.0  # 2 kJ below the top: P_s <= 2 kW this step
-    assert probe.engine_can_run(MODEL, d)
+    assert MODEL.envelope(d) is not None
     act = MODEL.actuators(d, True, 15e3)  # charge 15 kW
     out = MODEL.apply(d, e_s, True, act)
     assert out is not None
@@ -238,10 +239,10 @@ def test_safe_actuators_hold_the_battery_idle() -> None:
 
 def test_powers_from_engine_point_realise_the_envelope_point() -> None:
     d = demand(18.0, 500.0)
-    ctx = probe.engine_on_context(MODEL, d)
+    ctx = MODEL.envelope(d)
     assert ctx is not None and ctx.hull_p_s_w is not None
     for p in np.linspace(ctx.hull_p_s_w[0], ctx.hull_p_s_w[-1], 37):
-        pt = MODEL.envelope_point(ctx, float(p))
+        pt = ctx.point(float(p))
         assert pt is not None
         w, tau, fuel, _ = pt
         p_em1, p_em2 = powers_from_engine_point(MODEL.z, d.omega_d_radps, ctx.p_split_w, w, tau)
