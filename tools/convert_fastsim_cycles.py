@@ -97,7 +97,7 @@ def _cyc_secs(name: str, member: str, raw: bytes) -> Trace:
 
 
 def _tsdc(raw: bytes) -> Trace:
-    """The TSDC trip; its times are whole seconds up to 3e-14 s of float noise, rounded."""
+    """The TSDC trip; 50 of its times are whole seconds plus float noise (58.00000000000001)."""
     rows = _rows(raw)
     return Trace(
         name="tsdc_trip_42648",

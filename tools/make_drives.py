@@ -52,6 +52,7 @@ def urban(minutes: float, idle_s: tuple[float, float] = (5.0, 40.0)) -> Callable
         p = dp.Profile()
         while p.duration < minutes * 60:
             dp.urban_trip(p, rng, idle_s)
+        dp.idle(p, rng, 5.0, 20.0)  # so that the last sample is at rest
         return p, flat
 
     return build
@@ -127,6 +128,7 @@ def commute(std: float, corr_m: float) -> Callable[[Rng], Built]:
         end = p.duration + 360
         while p.duration < end:
             dp.urban_trip(p, rng, (5.0, 40.0))
+        dp.idle(p, rng, 5.0, 20.0)
         return p, hills(rng, std, corr_m)
 
     return build
@@ -151,6 +153,7 @@ def pass_road(descent_first: bool) -> Callable[[Rng], Built]:
         end = p.duration + 300
         while p.duration < end:
             dp.urban_trip(p, rng, (5.0, 30.0))
+        dp.idle(p, rng, 5.0, 20.0)
         first = -1.0 if descent_first else 1.0
 
         def grade(s: dp.Array) -> dp.Array:
@@ -253,7 +256,7 @@ DRIVES: tuple[Drive, ...] = (
     Drive("urban_idle_heavy", "1", urban(25.0, idle_s=(30.0, 120.0))),
     Drive("urban_0p1s", "0.1", with_grade(urban(15.0), 0.015, 150.0)),
     Drive("urban_irregular", "jitter", with_grade(urban(20.0), 0.01, 150.0)),
-    Drive("urban_short_05min", "1", urban(5.0)),
+    Drive("urban_short_07min", "1", urban(5.0)),
     Drive("suburban_01", "1", with_grade(suburban(25.0), 0.015, 400.0)),
     Drive("suburban_rolling_hills", "1", with_grade(suburban(40.0), 0.035, 500.0)),
     Drive("suburban_irregular", "jitter", with_grade(suburban(30.0), 0.02, 400.0)),
