@@ -13,7 +13,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from hev_em.bag.cycle_bag import write_cycle_bag
+from hev_em.cycles.cycle_bag import write_cycle_bag
 from hev_em.cycles import bundled_cycle_names, load_cycle
 
 BAGS = Path(__file__).resolve().parents[1] / "bags"

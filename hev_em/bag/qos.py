@@ -1,43 +1,45 @@
-"""rosbag2's ``offered_qos_profiles`` text, as ROS 2 Jazzy writes it (bag metadata version 9).
+"""rosbag2's ``offered_qos_profiles``, as ROS 2 Jazzy writes it (bag metadata version 9).
 
 rosbag2 stores the QoS profiles the publishers of a topic offered, so ``ros2 bag play`` can
-offer the same. Jazzy renders each profile with yaml-cpp as a list of maps with the keys
-history, depth, reliability, durability, deadline, lifespan, liveliness,
-liveliness_lease_duration, avoid_ros_namespace_conventions; policies are the rmw short names
-(``keep_last``, ``reliable``, ``volatile``, ``automatic``, ...; integers before version 9) and
-each duration is a ``sec``/``nsec`` map (``rmw_time_t``). In the MCAP channel metadata the list is
-one YAML string; in metadata.yaml (version 9) it is the YAML list itself.
+offer the same. The profile type, the policy names and the version-9 maps come from rosbags
+(``rosbags.interfaces.Qos``, ``rosbags.rosbag2.metadata``). What is ours is the text: Jazzy
+renders the list with yaml-cpp in block style, each duration a ``sec``/``nsec`` map; in the
+MCAP channel metadata that text is one string, in metadata.yaml the list itself.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from enum import Enum
 from typing import Any
 
-import yaml
+from rosbags.interfaces import (
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
+from rosbags.rosbag2.errors import ReaderError
+from rosbags.rosbag2.metadata import dump_qos_v9, parse_qos
 
 # RMW_DURATION_INFINITE: what DDS reports for "no deadline / lifespan / lease".
 DURATION_INFINITE_NS = 9_223_372_036_854_775_807
 DURATION_UNSPECIFIED_NS = 0
 
-HISTORY_POLICIES = ("system_default", "keep_last", "keep_all", "unknown")
-RELIABILITY_POLICIES = ("system_default", "reliable", "best_effort", "unknown", "best_available")
-DURABILITY_POLICIES = (
-    "system_default",
-    "transient_local",
-    "volatile",
-    "unknown",
-    "best_available",
-)
-LIVELINESS_POLICIES = (
-    "system_default",
-    "automatic",
-    "manual_by_node",
-    "manual_by_topic",
-    "unknown",
-    "best_available",
-)
+
+def _policy(enum: type[Enum], key: str, value: str) -> Any:
+    member = enum.__members__.get(value.upper()) if value == value.lower() else None
+    if member is None:
+        names = ", ".join(name.lower() for name in enum.__members__)
+        raise ValueError(f"QoS {key} must be one of {names}; got {value!r}")
+    return member
+
+
+def _time(ns: int) -> QosTime:
+    return QosTime(ns // 1_000_000_000, ns % 1_000_000_000)
 
 
 @dataclass(frozen=True)
@@ -55,37 +57,30 @@ class QosProfile:
     avoid_ros_namespace_conventions: bool = False
 
     def __post_init__(self) -> None:
-        for key, value, allowed in (
-            ("history", self.history, HISTORY_POLICIES),
-            ("reliability", self.reliability, RELIABILITY_POLICIES),
-            ("durability", self.durability, DURABILITY_POLICIES),
-            ("liveliness", self.liveliness, LIVELINESS_POLICIES),
-        ):
-            if value not in allowed:
-                raise ValueError(f"QoS {key} must be one of {', '.join(allowed)}; got {value!r}")
+        self.to_qos()  # the policy names must be rosbags' (rmw's) names
         if self.depth < 0:
             raise ValueError(f"QoS depth must be >= 0; got {self.depth}")
-        for key, ns in (
-            ("deadline_ns", self.deadline_ns),
-            ("lifespan_ns", self.lifespan_ns),
-            ("liveliness_lease_duration_ns", self.liveliness_lease_duration_ns),
-        ):
-            if not 0 <= ns <= DURATION_INFINITE_NS:
-                raise ValueError(f"QoS {key} must be in 0..{DURATION_INFINITE_NS}; got {ns}")
+        for key in ("deadline_ns", "lifespan_ns", "liveliness_lease_duration_ns"):
+            if not 0 <= getattr(self, key) <= DURATION_INFINITE_NS:
+                raise ValueError(f"QoS {key} must be in 0..{DURATION_INFINITE_NS}")
+
+    def to_qos(self) -> Qos:
+        """The profile as rosbags' ``Qos``."""
+        return Qos(
+            _policy(QosHistory, "history", self.history),
+            self.depth,
+            _policy(QosReliability, "reliability", self.reliability),
+            _policy(QosDurability, "durability", self.durability),
+            _time(self.deadline_ns),
+            _time(self.lifespan_ns),
+            _policy(QosLiveliness, "liveliness", self.liveliness),
+            _time(self.liveliness_lease_duration_ns),
+            self.avoid_ros_namespace_conventions,
+        )
 
     def to_dict(self) -> dict[str, Any]:
-        """The profile as rosbag2's YAML map, keys in rosbag2's order."""
-        return {
-            "history": self.history,
-            "depth": self.depth,
-            "reliability": self.reliability,
-            "durability": self.durability,
-            "deadline": _rmw_time(self.deadline_ns),
-            "lifespan": _rmw_time(self.lifespan_ns),
-            "liveliness": self.liveliness,
-            "liveliness_lease_duration": _rmw_time(self.liveliness_lease_duration_ns),
-            "avoid_ros_namespace_conventions": self.avoid_ros_namespace_conventions,
-        }
+        """The profile as rosbag2's version-9 YAML map, keys in rosbag2's order."""
+        return dict(dump_qos_v9([self.to_qos()])[0])
 
     @classmethod
     def from_rclpy(cls, profile: Any) -> QosProfile:
@@ -111,10 +106,6 @@ class QosProfile:
         )
 
 
-def _rmw_time(ns: int) -> dict[str, int]:
-    return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
-
-
 def _scalar(value: Any) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
@@ -129,10 +120,8 @@ def render_qos_profiles(profiles: Iterable[QosProfile | Mapping[str, Any]]) -> s
     lines: list[str] = []
     for profile in profiles:
         item = profile.to_dict() if isinstance(profile, QosProfile) else dict(profile)
-        first = True
-        for key, value in item.items():
-            lead = "- " if first else "  "
-            first = False
+        for i, (key, value) in enumerate(item.items()):
+            lead = "  " if i else "- "
             if isinstance(value, Mapping):
                 lines.append(f"{lead}{key}:")
                 lines.extend(f"    {k}: {_scalar(v)}" for k, v in value.items())
@@ -161,22 +150,25 @@ def qos_profiles_yaml(
     return render_qos_profiles([profile])
 
 
-def parse_qos_profiles(text: str) -> list[dict[str, Any]]:
-    """The list of profile maps in an ``offered_qos_profiles`` string (``""`` -> ``[]``).
+def qos_list(text: str) -> list[Qos]:
+    """rosbags' ``Qos`` of each profile in an ``offered_qos_profiles`` string (``""`` -> ``[]``).
 
-    Raises ValueError if the text is not a YAML list of maps.
+    Raises ValueError if the text is not a YAML list of complete profile maps.
     """
-    if not text.strip():
-        return []
     try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ValueError(f"offered_qos_profiles is not valid YAML: {exc}") from exc
-    if data is None:
-        return []
-    if not isinstance(data, list) or not all(isinstance(item, dict) for item in data):
-        raise ValueError("offered_qos_profiles must be a YAML list of maps")
-    return data
+        return parse_qos(text) if text.strip() else []
+    except ReaderError as exc:
+        raise ValueError(f"offered_qos_profiles is not valid YAML: {exc}") from None
+    except (KeyError, TypeError, AttributeError) as exc:
+        raise ValueError(f"offered_qos_profiles must be a YAML list of QoS maps ({exc})") from None
+
+
+def parse_qos_profiles(text: str) -> list[dict[str, Any]]:
+    """The profiles of an ``offered_qos_profiles`` string as version-9 maps (``""`` -> ``[]``).
+
+    rosbags reads it, so integer policies of older bags come back as names.
+    """
+    return [dict(profile) for profile in dump_qos_v9(qos_list(text))]
 
 
 __all__ = [
@@ -184,6 +176,7 @@ __all__ = [
     "DURATION_UNSPECIFIED_NS",
     "QosProfile",
     "parse_qos_profiles",
+    "qos_list",
     "qos_profiles_yaml",
     "render_qos_profiles",
 ]

@@ -20,9 +20,13 @@ import json
 import os
 import re
 import sys
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
+
+from rosbags.interfaces import Nodetype
+from rosbags.typesys import TypesysError, get_types_from_msg
 
 SCHEMA_ENCODING = "ros2msg"
 DELIMITER = "=" * 80
@@ -50,8 +54,6 @@ PRIMITIVE_TYPES = frozenset(
 
 _NAME = r"[A-Za-z][A-Za-z0-9_]*"
 _TYPE_NAME_RE = re.compile(rf"^({_NAME})/(?:({_NAME})/)?({_NAME})$")
-# A field's type token: base type, optional string bound, optional array suffix.
-_TYPE_TOKEN_RE = re.compile(r"^([A-Za-z0-9_/]+)(?:<=(\d+))?(?:\[(<=)?(\d*)\])?$")
 
 # The repository checkout this file lives in (if it is one), for the msg_defs fallback.
 _REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -191,27 +193,26 @@ def msg_text(type_name: str, search_path: Sequence[Path] | None = None) -> str:
     return _read_text(find_msg_file(type_name, search_path))
 
 
-def _field_lines(text: str) -> Iterable[tuple[str, str]]:
-    """(type token, name token) of every non-constant field line of a ``.msg`` text."""
-    for raw in text.splitlines():
-        line = raw.strip()
-        if not line or line.startswith("#"):
-            continue
-        parts = line.split(None, 2)
-        if len(parts) < 2:
-            continue
-        type_token, name_token = parts[0], parts[1].split("#", 1)[0]
-        rest = parts[2] if len(parts) > 2 else ""
-        if "=" in name_token or rest.startswith("="):
-            continue  # a constant such as "uint8 MODE_BL=0"
-        yield type_token, name_token
+def _parse(text: str, type_name: str) -> dict[str, list[MsgField]]:
+    """Fields of every type a ``ros2msg`` text defines (rosbags' parser), by full type name."""
+    try:
+        types = get_types_from_msg(text, type_name)
+    except TypesysError as exc:
+        where = "; ".join(str(exc).splitlines()[2:])[:200]
+        raise SchemaError(f"cannot parse the definition of {type_name} ({where})") from None
+    return {name: [_field(*f) for f in fields] for name, (_consts, fields) in types.items()}
 
 
-def _resolve(base: str, pkg: str) -> str:
-    """Full name of a referenced message type; bare names belong to the referencing package."""
-    if "/" in base:
-        return full_type_name(base)
-    return f"{pkg}/msg/{base}"
+def _field(name: str, desc: Any) -> MsgField:
+    kind, spec = desc
+    if kind == Nodetype.BASE:
+        return MsgField(name, spec[0])
+    if kind == Nodetype.NAME:
+        return MsgField(name, spec)
+    (item_kind, item_spec), size = spec
+    base = item_spec[0] if item_kind == Nodetype.BASE else item_spec
+    bounded = kind == Nodetype.SEQUENCE and size > 0
+    return MsgField(name, base, True, size if size else None, bounded)
 
 
 def parse_fields(type_name: str, search_path: Sequence[Path] | None = None) -> list[MsgField]:
@@ -227,34 +228,7 @@ def _key(search_path: Sequence[Path] | None) -> tuple[Path, ...] | None:
 def _parse_fields_cached(
     type_name: str, search_path: tuple[Path, ...] | None
 ) -> tuple[MsgField, ...]:
-    return tuple(_parse_fields_text(msg_text(type_name, search_path), type_name))
-
-
-def _parse_fields_text(text: str, type_name: str) -> list[MsgField]:
-    """Fields of one ``.msg`` text; bare nested names resolve into the type's package."""
-    pkg = split_type_name(type_name)[0]
-    fields: list[MsgField] = []
-    for type_token, name in _field_lines(text):
-        match = _TYPE_TOKEN_RE.match(type_token)
-        if match is None:
-            raise SchemaError(f"{type_name}: cannot parse the field type {type_token!r}")
-        base, _string_bound, upper, size = match.groups()
-        if base in ("time", "duration"):  # ROS 1 spellings, never valid in ROS 2
-            raise SchemaError(f"{type_name}: ROS 1 builtin type {base!r} in field {name!r}")
-        fields.append(
-            MsgField(
-                name=name,
-                base_type=base if base in PRIMITIVE_TYPES else _resolve(base, pkg),
-                is_array=type_token.endswith("]"),
-                array_size=int(size) if size else None,
-                is_upper_bound=bool(upper),
-            )
-        )
-    return fields
-
-
-_SEPARATOR_RE = re.compile(r"^={3,}\s*$", flags=re.MULTILINE)
-_MSG_LINE_RE = re.compile(r"^\s*MSG:\s+(\S+)\s*$", flags=re.MULTILINE)
+    return tuple(_parse(msg_text(type_name, search_path), type_name)[type_name])
 
 
 def parse_schema_text(type_name: str, text: str) -> dict[str, list[MsgField]]:
@@ -263,37 +237,22 @@ def parse_schema_text(type_name: str, text: str) -> dict[str, list[MsgField]]:
     The first block is ``type_name`` itself; each later block names itself on a ``MSG:`` line
     (either spelling). Used on schemas read from a bag, which may differ from local files.
     """
-    result: dict[str, list[MsgField]] = {}
-    for index, block in enumerate(_SEPARATOR_RE.split(text)):
-        name = type_name
-        if index > 0:
-            match = _MSG_LINE_RE.search(block)
-            if match is None:
-                if not block.strip():
-                    continue
-                raise SchemaError(f"{type_name}: definition block {index} has no 'MSG:' line")
-            name = match.group(1)
-            block = block[: match.start()] + block[match.end() :]
-        canonical = full_type_name(name)
-        result.setdefault(canonical, _parse_fields_text(block, canonical))
-    return result
+    return _parse(text, full_type_name(type_name))
 
 
-def _dependencies(text: str, pkg: str) -> list[str]:
-    """Referenced message types as the text spells them (bare ones qualified), sorted.
+def _dependencies(type_name: str, search_path: tuple[Path, ...] | None) -> list[str]:
+    """Full names of the message types one definition references, as rosbag2 orders them.
 
-    Mirrors rosbag2: a ``std::set`` of names, so byte-wise sorted, written as referenced.
+    rosbag2 keeps the names as the ``.msg`` spells them (``pkg/Type``) in a ``std::set``, so
+    they come sorted byte-wise in that spelling.
     """
-    deps: set[str] = set()
-    for type_token, _name in _field_lines(text):
-        match = _TYPE_TOKEN_RE.match(type_token)
-        if match is None:
-            continue
-        base = match.group(1)
-        if base in PRIMITIVE_TYPES:
-            continue
-        deps.add(base if "/" in base else f"{pkg}/{base}")
-    return sorted(deps)
+    names = {f.base_type for f in parse_fields(type_name, search_path) if not f.is_primitive}
+    return sorted(names, key=_short_name)
+
+
+def _short_name(type_name: str) -> str:
+    pkg, _interface, name = split_type_name(type_name)
+    return f"{pkg}/{name}"
 
 
 def schema_text(
@@ -312,15 +271,12 @@ def _schema_text_cached(
     def append(name: str, depth: int) -> str:
         if depth > 50:
             raise SchemaError(f"{type_name}: dependency chain deeper than 50 (a cycle?)")
-        pkg = split_type_name(name)[0]
-        text = msg_text(name, search_path)
-        parts = [text]
-        for dep in _dependencies(text, pkg):
-            canonical = full_type_name(dep)
+        parts = [msg_text(name, search_path)]
+        for canonical in _dependencies(name, search_path):
             if canonical in seen:
                 continue
             seen.add(canonical)
-            label = canonical if full_names else dep
+            label = canonical if full_names else _short_name(canonical)
             parts.append(f"\n{DELIMITER}\nMSG: {label}\n")
             parts.append(append(canonical, depth + 1))
         return "".join(parts)

@@ -17,29 +17,25 @@ close, ``metadata.yaml``.
 from __future__ import annotations
 
 import contextlib
-import importlib
+import importlib.util
 import os
 import shutil
 import tempfile
 import threading
 from collections.abc import Mapping
 from dataclasses import dataclass
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from types import TracebackType
 from typing import Any
 
 import yaml
+from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
+from rosbags.rosbag2.metadata import Metadata, dump_qos_v9
 
-from hev_em import __version__
+from hev_em.bag import cdr
 from hev_em.bag import qos as _qos
-from hev_em.bag.schema import (
-    SCHEMA_ENCODING,
-    MsgField,
-    full_type_name,
-    parse_fields,
-    schema_text,
-    type_description_hash,
-)
+from hev_em.bag.schema import SCHEMA_ENCODING, full_type_name, schema_text, type_description_hash
 
 PROFILE = "ros2"
 MESSAGE_ENCODING = "cdr"
@@ -52,30 +48,21 @@ COMPRESSIONS = ("zstd", "lz4", "none")
 
 def library_identifier() -> str:
     """The MCAP header's library string: who wrote the file."""
-    from mcap.writer import LIBRARY_IDENTIFIER
+    try:
+        ours = version("hev_em")
+    except PackageNotFoundError:  # a checkout that was not installed
+        ours = "unknown"
+    return f"hev_em/{ours} ({LIBRARY_IDENTIFIER})"
 
-    return f"hev_em/{__version__} ({LIBRARY_IDENTIFIER})"
 
-
-def _compression_type(name: str | None) -> Any:
-    from mcap.writer import CompressionType
-
+def _compression_type(name: str | None) -> CompressionType:
     key = (name or "none").lower()
     if key not in COMPRESSIONS:
         raise ValueError(f"compression must be one of {', '.join(COMPRESSIONS)}; got {name!r}")
-    if key == "zstd":
-        try:
-            import zstandard  # noqa: F401
-        except ImportError as exc:
-            raise ValueError("zstd compression needs the 'zstandard' package") from exc
-        return CompressionType.ZSTD
-    if key == "lz4":
-        try:
-            importlib.import_module("lz4.frame")
-        except ImportError as exc:
-            raise ValueError("lz4 compression needs the 'lz4' package") from exc
-        return CompressionType.LZ4
-    return CompressionType.NONE
+    module = {"zstd": "zstandard", "lz4": "lz4"}.get(key)
+    if module is not None and importlib.util.find_spec(module) is None:
+        raise ValueError(f"{key} compression needs the {module!r} package")
+    return CompressionType[key.upper()]
 
 
 @dataclass
@@ -105,9 +92,8 @@ class BagWriter:
     time, count and uncompressed size; whichever is reached first closes it. In streaming mode a
     closed chunk is flushed to the OS (``fsync=True`` also forces it to disk), so a killed writer
     loses at most about ``chunk_duration_ns`` of messages. Dependency lines of a schema read
-    ``MSG: pkg/msg/Type`` (DESIGN.md; rosbag2's format doc); ``msg_full_names=False`` writes
-    ``MSG: pkg/Type`` as rosbag2's C++ writer does. Readers (mcap_ros2, Foxglove, rosbags)
-    take both.
+    ``MSG: pkg/msg/Type`` (docs/bag_format.md); ``msg_full_names=False`` writes ``MSG: pkg/Type``
+    as rosbag2's C++ writer does. Readers (mcap_ros2, Foxglove, rosbags) take both.
     """
 
     def __init__(
@@ -138,8 +124,6 @@ class BagWriter:
         self._closed = False
         self._topics: dict[str, _Topic] = {}
         self._schema_ids: dict[str, int] = {}
-        self._encoders: dict[str, Any] = {}
-        self._fields: dict[str, dict[str, MsgField]] = {}
         self._start_ns: int | None = None
         self._end_ns: int | None = None
         self._message_count = 0
@@ -179,8 +163,6 @@ class BagWriter:
             if self._bag_dir is not None:
                 self._bag_dir.mkdir(parents=True)
             self._write_path = self._final_path
-
-        from mcap.writer import Writer
 
         self._stream = open(self._write_path, "wb")  # noqa: SIM115 - closed in close()/abort()
         try:
@@ -333,59 +315,19 @@ class BagWriter:
     ) -> None:
         """Encode ``values`` (field -> value, nested messages as dicts) from the schema; append.
 
-        Pure Python (mcap_ros2's CDR encoder): no rclpy needed. Missing fields take their
-        default (0, "", False, empty); an unknown field name is a ValueError.
+        Pure Python (rosbags' CDR serializer): no rclpy needed. Missing fields take their
+        default (0, "", False, empty); an unknown field name is a ValueError naming it.
         """
         with self._lock:
             info = self._topics.get(topic)
             if info is None:
                 raise KeyError(f"topic {topic} is not registered; call add_topic() first")
-            self._check_keys(info.type_name, values, info.type_name)
-            encoder = self._encoder(info.type_name)
+            text = schema_text(info.type_name, full_names=self._msg_full_names)
             try:
-                data = encoder(values)
-            except (TypeError, ValueError, OverflowError) as exc:
-                raise ValueError(f"cannot encode a {info.type_name} for {topic}: {exc}") from exc
+                data = cdr.encode(cdr.typestore(info.type_name, text), info.type_name, values)
+            except cdr.EncodeError as exc:
+                raise ValueError(f"cannot encode a {info.type_name} for {topic}: {exc}") from None
             self.write(topic, data, t_ns, publish_time_ns)
-
-    def _encoder(self, type_name: str) -> Any:
-        encoder = self._encoders.get(type_name)
-        if encoder is None:
-            # mcap_ros2 (pinned) has no public encoder factory; its writer uses this one.
-            from mcap_ros2._dynamic import serialize_dynamic
-
-            encoder = serialize_dynamic(type_name, schema_text(type_name))[type_name]
-            self._encoders[type_name] = encoder
-        return encoder
-
-    def _field_map(self, type_name: str) -> dict[str, MsgField]:
-        fields = self._fields.get(type_name)
-        if fields is None:
-            fields = {f.name: f for f in parse_fields(type_name)}
-            self._fields[type_name] = fields
-        return fields
-
-    def _check_keys(self, type_name: str, values: Any, where: str) -> None:
-        if not isinstance(values, Mapping):
-            raise ValueError(f"{where}: expected a dict for a {type_name}, got {type(values)}")
-        fields = self._field_map(type_name)
-        unknown = sorted(set(values) - set(fields))
-        if unknown:
-            raise ValueError(
-                f"{where}: {type_name} has no field(s) {', '.join(map(str, unknown))}; "
-                f"fields are {', '.join(fields)}"
-            )
-        for name, value in values.items():
-            field = fields[name]
-            if field.is_primitive or value is None:
-                continue
-            if field.is_array:
-                if not isinstance(value, list):
-                    raise ValueError(f"{where}.{name}: expected a list of {field.base_type}")
-                for i, item in enumerate(value):
-                    self._check_keys(field.base_type, item, f"{where}.{name}[{i}]")
-            else:
-                self._check_keys(field.base_type, value, f"{where}.{name}")
 
     def _after_message(self, log_time_ns: int) -> None:
         if self._chunk_first_ns is None:
@@ -411,8 +353,11 @@ class BagWriter:
             self._flush_locked()
 
     # -- closing ----------------------------------------------------------------------------------
-    def bag_metadata(self) -> dict[str, Any]:
-        """rosbag2's ``rosbag2_bagfile_information`` for what was written so far."""
+    def bag_metadata(self) -> Metadata:
+        """rosbag2's ``rosbag2_bagfile_information`` for what was written so far.
+
+        Typed as rosbags' ``Metadata``; the values are Jazzy's (version 9, ``ros_distro``).
+        """
         start = self._start_ns or 0
         duration = (self._end_ns - start) if self._end_ns is not None else 0
         name = self._final_path.name
@@ -428,7 +373,7 @@ class BagWriter:
                         "name": t.name,
                         "type": t.type_name,
                         "serialization_format": MESSAGE_ENCODING,
-                        "offered_qos_profiles": _qos.parse_qos_profiles(t.qos_yaml),
+                        "offered_qos_profiles": dump_qos_v9(_qos.qos_list(t.qos_yaml)),
                         "type_description_hash": t.type_hash,
                     },
                     "message_count": t.count,

@@ -31,6 +31,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hev_em.cycles.cycle import DT_S, Cycle, CycleError
+from hev_em.cycles.cycle_bag import read_cycle_bag
 from hev_em.cycles.nedc import build_nedc
 
 _BUNDLED_NAMES: tuple[str, ...] = ("nedc", "wltc3b", "udds", "ftp75", "hwfet", "us06")
@@ -66,8 +67,6 @@ def load_cycle(name_or_path: str | Path) -> Cycle:
         names = ", ".join(_BUNDLED_NAMES)
         raise CycleError(f"{name_or_path}: neither a bundled cycle ({names}) nor a file")
     if path.suffix.lower() == ".mcap" or path.is_dir():
-        from hev_em.bag.cycle_bag import read_cycle_bag  # the bag layer is optional here
-
         return read_cycle_bag(path)
     return cycle_from_csv(path)
 

@@ -11,9 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hev_em.bag.reader import BagError, BagReader
-from hev_em.bag.writer import BagWriter
-from hev_em.cycles import Cycle, CycleError
+from hev_em.bag import BagError, BagReader, BagWriter
+from hev_em.cycles.cycle import Cycle, CycleError
 
 CYCLE_TOPIC = "/hev/cycle"
 CYCLE_TYPE = "hev_em_msgs/msg/CycleSample"

@@ -1,0 +1,120 @@
+"""CDR encoding of nested dicts with rosbags' typesys, from a ``ros2msg`` schema text.
+
+rosbags builds one dataclass per message type and its serializer from the schema, so the bytes
+follow the schema the bag stores. A dict is checked against the fields first: an unknown name
+is an error naming it and the field path; a field left out takes its ROS default (0, "",
+False, empty sequence, a default nested message), as a default-constructed rclpy message has.
+"""
+
+from __future__ import annotations
+
+import functools
+import struct
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from rosbags.interfaces import Nodetype
+from rosbags.serde import SerdeError
+from rosbags.typesys import Stores, TypesysError, get_types_from_msg, get_typestore
+from rosbags.typesys.store import Typestore
+
+# numpy dtypes of the ROS primitive types (arrays in rosbags, columns in BagReader.to_arrays).
+DTYPES: dict[str, Any] = {
+    "bool": np.bool_,
+    "byte": np.uint8,
+    "char": np.int8,
+    "float32": np.float32,
+    "float64": np.float64,
+    "int8": np.int8,
+    "uint8": np.uint8,
+    "int16": np.int16,
+    "uint16": np.uint16,
+    "int32": np.int32,
+    "uint32": np.uint32,
+    "int64": np.int64,
+    "uint64": np.uint64,
+    "string": np.str_,
+    "wstring": np.str_,
+}
+
+
+class EncodeError(ValueError):
+    """Values that do not fit the message definition (unknown field, wrong type or range)."""
+
+
+@functools.lru_cache(maxsize=64)
+def typestore(type_name: str, text: str) -> Typestore:
+    """A typestore holding ``type_name`` and its dependencies as ``text`` defines them."""
+    store = get_typestore(Stores.EMPTY)  # builtin_interfaces Time and Duration
+    try:
+        store.register(get_types_from_msg(text, type_name))
+    except TypesysError as exc:
+        raise EncodeError(f"schema of {type_name} cannot be parsed: {exc}") from None
+    return store
+
+
+def encode(store: Typestore, type_name: str, values: Any) -> bytes:
+    """CDR bytes (little endian, with encapsulation header) of ``values`` as a ``type_name``."""
+    message = _build(store, type_name, values, type_name)
+    try:
+        return bytes(store.serialize_cdr(message, type_name, little_endian=True))
+    except (SerdeError, struct.error, TypeError, ValueError, OverflowError, AttributeError) as exc:
+        raise EncodeError(str(exc)) from None  # a value of the wrong type or out of range
+
+
+def _build(store: Typestore, type_name: str, values: Any, where: str) -> Any:
+    """The rosbags message object of ``values``; unknown names fail here with their path."""
+    if not isinstance(values, Mapping):
+        raise EncodeError(f"{where}: expected a dict for a {type_name}, got {type(values)}")
+    fields = store.fielddefs[type_name][1]
+    names = [name for name, _desc in fields]
+    unknown = sorted(str(key) for key in set(values) - set(names))
+    if unknown:
+        raise EncodeError(
+            f"{where}: {type_name} has no field(s) {', '.join(unknown)}; "
+            f"fields are {', '.join(names)}"
+        )
+    kwargs = {
+        name: _value(store, desc, values.get(name), f"{where}.{name}") for name, desc in fields
+    }
+    return store.types[type_name](**kwargs)
+
+
+def _value(store: Typestore, desc: Any, value: Any, where: str) -> Any:
+    kind, spec = desc
+    if kind == Nodetype.NAME:
+        return _build(store, spec, {} if value is None else value, where)
+    if kind == Nodetype.BASE:
+        return _scalar(spec[0], value)
+    (item_kind, item_spec), size = spec
+    if value is None:
+        value = [] if kind == Nodetype.SEQUENCE else [None] * size
+    if isinstance(value, (Mapping, str, bytes)):
+        raise EncodeError(f"{where}: expected a list, got {type(value)}")
+    if item_kind == Nodetype.NAME:
+        return [
+            _build(store, item_spec, {} if v is None else v, f"{where}[{i}]")
+            for i, v in enumerate(value)
+        ]
+    base = item_spec[0]
+    if base in ("string", "wstring"):
+        return [_scalar(base, v) for v in value]
+    try:
+        return np.asarray([_scalar(base, v) for v in value], dtype=DTYPES[base])
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise EncodeError(f"{where}: {exc}") from None
+
+
+def _scalar(base: str, value: Any) -> Any:
+    """A primitive value as rosbags packs it (``byte`` is signed there, ``char`` unsigned)."""
+    if value is None:
+        return "" if base in ("string", "wstring") else False if base == "bool" else 0
+    if base == "byte" and isinstance(value, int) and 128 <= value <= 255:
+        return value - 256
+    if base == "char" and isinstance(value, int) and -128 <= value < 0:
+        return value + 256
+    return value
+
+
+__all__ = ["DTYPES", "EncodeError", "encode", "typestore"]
