@@ -1,61 +1,45 @@
 """Read rosbag2 MCAP bags (a ``.mcap`` file or a bag directory), including crashed recordings.
 
-Every problem is a :class:`BagError` naming the file and what is wrong: missing, empty, not
-MCAP, not ROS 2, a corrupt chunk, a schema that is missing or cannot be parsed, a message its
-schema cannot decode. A file without a valid footer (a recorder killed with SIGKILL) is not an
-error: it is read sequentially up to its last whole record, every message of every complete
-chunk is recovered, and ``truncated`` / ``problems`` say so. A file with a valid footer is
-trusted to be whole, so any inconsistency in it is reported as corruption.
+Records come from mcap's ``StreamReader`` with ``validate_crcs=True``: it inflates chunks and
+checks each chunk's CRC and the data section's (DataEnd) CRC. Messages decode with
+``mcap_ros2``'s decoder factory. Opening a file walks it once, so every problem is a
+:class:`BagError` naming the file and what is wrong: missing, empty, not MCAP, not ROS 2, a
+corrupt chunk, a schema that is missing or cannot be parsed, a message its schema cannot decode.
 
-Chunks are checked against their CRC and the data section against the DataEnd CRC when the
-writer stored them (ours always does), so a reader never hands out garbage: it yields a
-clean prefix of the messages and then raises, or raises at once.
+A file without a valid footer (a recorder killed with SIGKILL) is not an error: the walk stops
+at the first record that is cut or damaged, every message before it (so every complete chunk)
+is recovered, and ``truncated`` / ``problems`` say so. A file with a valid footer is trusted to
+be whole, so the same stop there is corruption. Either way a reader never hands out garbage.
 """
 
 from __future__ import annotations
 
-import importlib
+import io
 import struct
 import zlib
 from collections.abc import Iterable, Iterator, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Any, NamedTuple
+from typing import IO, Any, NamedTuple, cast
 
 import numpy as np
 import yaml
+import zstandard
+from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError
+from mcap.records import Channel, DataEnd, Footer, Header, McapRecord, Message, Schema
+from mcap.stream_reader import CRCValidationError, StreamReader
+from mcap_ros2.decoder import DecoderFactory
 
+from hev_em.bag.cdr import DTYPES
 from hev_em.bag.schema import PRIMITIVE_TYPES, MsgField, SchemaError, parse_schema_text
 
 MAGIC = b"\x89MCAP0\r\n"
-_OP_HEADER, _OP_FOOTER, _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK = 1, 2, 3, 4, 5, 6
-_OP_STATISTICS, _OP_METADATA, _OP_DATA_END = 0x0B, 0x0C, 0x0F
-_LAST_KNOWN_OPCODE = 0x0F
-_FOOTER_RECORD_SIZE = 1 + 8 + 20
-_MAX_CHUNK_BYTES = 1 << 31  # refuse to inflate a (corrupt) chunk header claiming more
-_DTYPES: dict[str, Any] = {
-    "bool": np.bool_,
-    "byte": np.uint8,
-    "char": np.int8,
-    "float32": np.float32,
-    "float64": np.float64,
-    "int8": np.int8,
-    "uint8": np.uint8,
-    "int16": np.int16,
-    "uint16": np.uint16,
-    "int32": np.int32,
-    "uint32": np.uint32,
-    "int64": np.int64,
-    "uint64": np.uint64,
-    "string": np.str_,
-    "wstring": np.str_,
-}
-
-
+_FOOTER_BYTES = 9 + 20  # opcode, length, summary_start, summary_offset_start, summary_crc
+_LAST_OPCODE = 0x0F  # DataEnd; 0x80..0xFF are private records, skipped
+# What a damaged record makes the parsers and decompressors raise (lz4: RuntimeError).
+_DAMAGE = (McapError, ValueError, struct.error, RuntimeError, zstandard.ZstdError, MemoryError)
 # Types mcap_ros2 decodes without a definition in the schema text.
 _BUILTIN_TYPES = frozenset({"builtin_interfaces/msg/Time", "builtin_interfaces/msg/Duration"})
-# Parsed decoders by (schema name, schema bytes): parsing a schema costs ~1 ms per type.
-_DECODER_CACHE: dict[tuple[str, bytes], Any] = {}
 
 
 class BagError(ValueError):
@@ -80,403 +64,150 @@ class RawMessage(NamedTuple):
     data: bytes
 
 
-@dataclass
-class _Schema:
-    id: int
-    name: str
-    encoding: str
-    data: bytes
+class _Cut(Exception):
+    """A read past the end of the file: the record there is incomplete."""
 
 
-@dataclass
-class _Channel:
-    id: int
-    schema_id: int
-    topic: str
-    message_encoding: str
-    metadata: dict[str, str]
+class _WholeReads:
+    """A file whose reads return every byte asked for or raise :class:`_Cut`.
+
+    So a cut record is noticed before it is parsed, and a damaged length is never allocated.
+    """
+
+    def __init__(self, fh: IO[bytes], size: int) -> None:
+        self.fh, self.size = fh, size
+
+    def read(self, n: int = -1) -> bytes:
+        left = self.size - self.fh.tell()
+        if n > left:
+            raise _Cut("file ends inside a record" if left else "file ends between records")
+        return self.fh.read(n)
 
 
-class _Stop(Exception):
-    """The readable part of a footer-less file ends here (internal)."""
+class _Records(StreamReader):
+    """mcap's stream reader, refusing opcodes no MCAP version defines (a damaged record)."""
 
-    def __init__(self, offset: int, problem: str) -> None:
-        super().__init__(problem)
-        self.offset = offset
-        self.problem = problem
-
-
-@dataclass
-class _Msg:
-    channel_id: int
-    log_time_ns: int
-    publish_time_ns: int
-    data: bytes
-
-
-@dataclass
-class _FileInfo:
-    path: Path
-    size: int
-    profile: str = ""
-    library: str = ""
-    has_footer: bool = False
-    truncated: bool = False
-    problem: str | None = None
-    schemas: dict[int, _Schema] = field(default_factory=dict)
-    channels: dict[int, _Channel] = field(default_factory=dict)
-    counts: dict[int, int] = field(default_factory=dict)
-    start_ns: int | None = None
-    end_ns: int | None = None
-
-
-def _u16(buf: bytes, pos: int) -> int:
-    return int(struct.unpack_from("<H", buf, pos)[0])
-
-
-def _u32(buf: bytes, pos: int) -> int:
-    return int(struct.unpack_from("<I", buf, pos)[0])
-
-
-def _u64(buf: bytes, pos: int) -> int:
-    return int(struct.unpack_from("<Q", buf, pos)[0])
-
-
-def _string(buf: bytes, pos: int) -> tuple[str, int]:
-    length = _u32(buf, pos)
-    end = pos + 4 + length
-    if end > len(buf):
-        raise ValueError("string runs past its record")
-    return buf[pos + 4 : end].decode("utf-8"), end
-
-
-def _parse_schema(body: bytes) -> _Schema:
-    schema_id = _u16(body, 0)
-    name, pos = _string(body, 2)
-    encoding, pos = _string(body, pos)
-    length = _u32(body, pos)
-    if pos + 4 + length > len(body):
-        raise ValueError("schema data runs past its record")
-    return _Schema(schema_id, name, encoding, bytes(body[pos + 4 : pos + 4 + length]))
-
-
-def _parse_channel(body: bytes) -> _Channel:
-    channel_id = _u16(body, 0)
-    schema_id = _u16(body, 2)
-    topic, pos = _string(body, 4)
-    encoding, pos = _string(body, pos)
-    map_len = _u32(body, pos)
-    pos += 4
-    end = pos + map_len
-    if end > len(body):
-        raise ValueError("channel metadata runs past its record")
-    metadata: dict[str, str] = {}
-    while pos < end:
-        key, pos = _string(body, pos)
-        value, pos = _string(body, pos)
-        metadata[key] = value
-    return _Channel(channel_id, schema_id, topic, encoding, metadata)
-
-
-def _parse_message(body: bytes, pos: int = 0, end: int | None = None) -> _Msg:
-    end = len(body) if end is None else end
-    if end - pos < 22:
-        raise ValueError("message record shorter than its 22-byte header")
-    channel_id, _seq, log_time, publish_time = struct.unpack_from("<HIQQ", body, pos)
-    return _Msg(int(channel_id), int(log_time), int(publish_time), bytes(body[pos + 22 : end]))
-
-
-def _inflate_chunk(body: bytes) -> bytes:
-    """The records of a Chunk record body, decompressed and CRC-checked (ValueError if bad)."""
-    uncompressed_size = _u64(body, 16)
-    uncompressed_crc = _u32(body, 24)
-    compression, pos = _string(body, 28)
-    data_len = _u64(body, pos)
-    pos += 8
-    if pos + data_len != len(body):
-        raise ValueError("chunk data length disagrees with the record length")
-    if uncompressed_size > _MAX_CHUNK_BYTES:
-        raise ValueError(f"chunk claims {uncompressed_size} uncompressed bytes")
-    data = body[pos:]
-    if compression == "":
-        records = bytes(data)
-    elif compression == "zstd":
-        import zstandard
-
-        try:
-            records = zstandard.ZstdDecompressor().decompress(
-                data, max_output_size=uncompressed_size
-            )
-        except zstandard.ZstdError as exc:
-            raise ValueError(f"zstd: {exc}") from exc
-    elif compression == "lz4":
-        lz4_frame = importlib.import_module("lz4.frame")  # untyped package
-        try:
-            records = lz4_frame.decompress(data)
-        except RuntimeError as exc:
-            raise ValueError(f"lz4: {exc}") from exc
-    else:
-        raise ValueError(f"unsupported chunk compression {compression!r}")
-    if len(records) != uncompressed_size:
-        raise ValueError(
-            f"chunk inflates to {len(records)} bytes, its header says {uncompressed_size}"
-        )
-    if uncompressed_crc != 0 and zlib.crc32(records) != uncompressed_crc:
-        raise ValueError("chunk CRC mismatch")
-    return records
-
-
-def _chunk_records(records: bytes) -> Iterator[tuple[int, bytes, int, int]]:
-    """(opcode, buffer, start, end) of each record inside an inflated chunk."""
-    pos, total = 0, len(records)
-    while pos < total:
-        if total - pos < 9:
-            raise ValueError("chunk ends inside a record header")
-        opcode, length = struct.unpack_from("<BQ", records, pos)
-        start = pos + 9
-        end = start + length
-        if end > total:
-            raise ValueError("a record runs past the end of its chunk")
-        yield int(opcode), records, start, end
-        pos = end
+    def _read_record(self, opcode: int, length: int) -> McapRecord | None:
+        if opcode == 0 or _LAST_OPCODE < opcode < 0x80:
+            raise McapError(f"invalid record opcode 0x{opcode:02x}")
+        return super()._read_record(opcode, length)
 
 
 class _McapFile:
-    """One .mcap file: its schemas, channels, counts, and a sequential record walk."""
+    """One .mcap file: its header, schemas, channels and counts, from one walk at open."""
 
     def __init__(self, path: Path) -> None:
-        self.info = _FileInfo(path=path, size=self._size(path))
-        with self._open() as fh:
-            self._read_header(fh)
-            footer = self._read_footer(fh)
-            self.info.has_footer = footer is not None
-            summary_read = footer is not None and self._read_summary(fh, *footer)
-        if not summary_read:
-            self._scan()
-            if footer is not None and footer[0] != 0 and self.info.problem is None:
-                self.info.problem = "summary section unreadable (corrupt?); read by scanning"
-
-    # -- opening ----------------------------------------------------------------------------------
-    @staticmethod
-    def _size(path: Path) -> int:
+        self.path = path
         try:
-            size = path.stat().st_size
+            self.size = path.stat().st_size
         except FileNotFoundError:
             raise BagError(f"{path}: no such file") from None
         except OSError as exc:
             raise BagError(f"{path}: cannot read: {exc}") from None
         if not path.is_file():
             raise BagError(f"{path}: not a regular file")
-        if size == 0:
+        if self.size == 0:
             raise BagError(f"{path}: empty file (0 bytes), not an MCAP bag")
-        return size
+        self.library = ""
+        self.problem: str | None = None
+        self.schemas: dict[int, Schema] = {}
+        self.channels: dict[int, Channel] = {}
+        self.counts: dict[int, int] = {}
+        self.start_ns: int | None = None
+        self.end_ns: int | None = None
+        with self._open() as fh:
+            self.has_footer = self._check_footer(fh)
+        self.truncated = not self.has_footer
+        for record in self.records():
+            if isinstance(record, Schema):
+                self.schemas[record.id] = record
+            elif isinstance(record, Channel):
+                self.channels[record.id] = record
+                self.counts.setdefault(record.id, 0)
+            elif isinstance(record, Message):
+                if record.channel_id not in self.channels:
+                    raise self._error(f"message on unknown channel {record.channel_id}")
+                self.counts[record.channel_id] += 1
+                t = record.log_time
+                self.start_ns = t if self.start_ns is None else min(self.start_ns, t)
+                self.end_ns = t if self.end_ns is None else max(self.end_ns, t)
+        if self.truncated and self.problem is None:
+            self.problem = "truncated: no valid footer (the writer did not finish the file)"
 
     def _open(self) -> IO[bytes]:
         try:
-            return open(self.info.path, "rb")
+            return open(self.path, "rb")
         except OSError as exc:
-            raise BagError(f"{self.info.path}: cannot open: {exc}") from None
+            raise BagError(f"{self.path}: cannot open: {exc}") from None
 
     def _error(self, problem: str) -> BagError:
-        return BagError(f"{self.info.path}: {problem}")
+        return BagError(f"{self.path}: {problem}")
 
-    def _read_header(self, fh: IO[bytes]) -> None:
-        magic = fh.read(len(MAGIC))
-        if magic != MAGIC:
-            if MAGIC.startswith(magic):
-                raise self._error("truncated inside the MCAP magic; nothing recoverable")
-            raise self._error(f"not an MCAP file (starts with {magic[:8]!r})")
-        head = fh.read(9)
-        if len(head) < 9:
-            raise self._error("truncated before the end of its MCAP header; nothing recoverable")
-        opcode, length = struct.unpack("<BQ", head)
-        if opcode != _OP_HEADER:
-            raise self._error(f"corrupt: first record has opcode 0x{opcode:02x}, not a Header")
-        if length > self.info.size - fh.tell():
-            raise self._error("truncated inside its MCAP header; nothing recoverable")
-        body = fh.read(length)
-        try:
-            profile, pos = _string(body, 0)
-            library, _ = _string(body, pos)
-        except (ValueError, struct.error, UnicodeDecodeError) as exc:
-            raise self._error(f"corrupt MCAP header: {exc}") from None
-        if profile != "ros2":
-            raise self._error(f"not a ROS 2 bag: MCAP profile is {profile!r}, expected 'ros2'")
-        self.info.profile, self.info.library = profile, library
-
-    def _read_footer(self, fh: IO[bytes]) -> tuple[int, int, bytes] | None:
-        """(summary start, footer offset, footer bytes) of a valid footer, else None."""
-        size = self.info.size
-        tail_size = _FOOTER_RECORD_SIZE + len(MAGIC)
-        if size < len(MAGIC) + tail_size:
-            return None
-        fh.seek(size - tail_size)
+    def _check_footer(self, fh: IO[bytes]) -> bool:
+        """True for a valid footer; a summary that fails its CRC is noted as a problem."""
+        tail_size = _FOOTER_BYTES + len(MAGIC)
+        if self.size < len(MAGIC) + tail_size:
+            return False
+        fh.seek(self.size - tail_size)
         tail = fh.read(tail_size)
-        if tail[-len(MAGIC) :] != MAGIC or tail[0] != _OP_FOOTER or _u64(tail, 1) != 20:
-            return None
-        summary_start = _u64(tail, 9)
-        footer_offset = size - tail_size
-        if summary_start != 0 and not len(MAGIC) < summary_start <= footer_offset:
-            return None
-        return summary_start, footer_offset, tail[:_FOOTER_RECORD_SIZE]
-
-    def _read_summary(
-        self, fh: IO[bytes], summary_start: int, footer_offset: int, footer: bytes
-    ) -> bool:
-        """Schemas, channels and statistics from a valid summary; False to scan instead."""
-        if summary_start == 0:
+        if tail[-len(MAGIC) :] != MAGIC or tail[:9] != b"\x02" + (20).to_bytes(8, "little"):
             return False
-        fh.seek(summary_start)
-        summary = fh.read(footer_offset - summary_start)
-        summary_crc = _u32(footer, 25)
-        if summary_crc != 0 and zlib.crc32(footer[:25], zlib.crc32(summary)) != summary_crc:
+        footer = Footer.read(ReadDataStream(io.BytesIO(tail[9:_FOOTER_BYTES])))
+        end = self.size - tail_size
+        if footer.summary_start == 0:
+            return True
+        if not len(MAGIC) < footer.summary_start <= end:
             return False
-        schemas: dict[int, _Schema] = {}
-        channels: dict[int, _Channel] = {}
-        stats: tuple[int, int, int, dict[int, int]] | None = None
-        try:
-            pos = 0
-            while pos < len(summary):
-                opcode, length = struct.unpack_from("<BQ", summary, pos)
-                body = summary[pos + 9 : pos + 9 + length]
-                if len(body) != length:
-                    return False
-                if opcode == _OP_SCHEMA:
-                    schema = _parse_schema(body)
-                    schemas[schema.id] = schema
-                elif opcode == _OP_CHANNEL:
-                    channel = _parse_channel(body)
-                    channels[channel.id] = channel
-                elif opcode == _OP_STATISTICS:
-                    stats = self._parse_statistics(body)
-                pos += 9 + length
-        except (ValueError, struct.error, UnicodeDecodeError):
-            return False
-        if stats is None:
-            return False
-        count, start, end, per_channel = stats
-        self.info.schemas, self.info.channels = schemas, channels
-        self.info.counts = {cid: per_channel.get(cid, 0) for cid in channels}
-        if count:
-            self.info.start_ns, self.info.end_ns = start, end
+        fh.seek(footer.summary_start)
+        crc = zlib.crc32(tail[:25], zlib.crc32(fh.read(end - footer.summary_start)))
+        if footer.summary_crc not in (0, crc):
+            self.problem = "summary section unreadable (corrupt?); read by scanning"
         return True
 
-    @staticmethod
-    def _parse_statistics(body: bytes) -> tuple[int, int, int, dict[int, int]]:
-        count = _u64(body, 0)
-        start, end = _u64(body, 26), _u64(body, 34)
-        map_len = _u32(body, 42)
-        pos, stop = 46, 46 + map_len
-        per_channel: dict[int, int] = {}
-        while pos < stop:
-            channel_id, n = struct.unpack_from("<HQ", body, pos)
-            per_channel[int(channel_id)] = int(n)
-            pos += 10
-        return count, start, end, per_channel
-
-    def _scan(self) -> None:
-        """Walk a footer-less file: collect schemas, channels, counts up to the readable end."""
-        info = self.info
-        info.truncated = not info.has_footer
-        try:
-            for kind, item in self.walk():
-                if kind == "schema":
-                    info.schemas[item.id] = item
-                elif kind == "channel":
-                    info.channels[item.id] = item
-                    info.counts.setdefault(item.id, 0)
-                elif kind == "message":
-                    info.counts[item.channel_id] = info.counts.get(item.channel_id, 0) + 1
-                    t = item.log_time_ns
-                    info.start_ns = t if info.start_ns is None else min(info.start_ns, t)
-                    info.end_ns = t if info.end_ns is None else max(info.end_ns, t)
-        except _Stop as stop:
-            info.problem = f"truncated: {stop.problem} (at byte {stop.offset} of {info.size})"
-        else:
-            if info.truncated:
-                info.problem = "truncated: no valid footer (the writer did not finish the file)"
-
-    # -- walking ----------------------------------------------------------------------------------
-    def walk(self) -> Iterator[tuple[str, Any]]:
-        """Yield ("schema"|"channel"|"message", record) in file order, through the data section.
-
-        In a file with a valid footer any inconsistency raises BagError; in one without, it
-        raises _Stop (what is before it is the recoverable prefix).
-        """
+    def records(self) -> Iterator[McapRecord]:
+        """Header-checked records of the data section in file order, up to DataEnd."""
         with self._open() as fh:
-            fh.seek(0)
             magic = fh.read(len(MAGIC))
-            crc = zlib.crc32(magic)
-            offset = len(MAGIC)
-            size = self.info.size
-            first = True
-            while True:
-                head = fh.read(9)
-                if len(head) < 9:
-                    self._problem(
-                        offset,
-                        "file ends between records"
-                        if not head
-                        else "file ends inside a record header",
-                    )
-                    return
-                opcode, length = struct.unpack("<BQ", head)
-                if length > size - offset - 9:
-                    self._problem(
-                        offset,
-                        f"record (opcode 0x{opcode:02x}) claims {length} bytes, "
-                        f"only {size - offset - 9} remain",
-                    )
-                    return
-                if opcode == 0 or _LAST_KNOWN_OPCODE < opcode < 0x80:
-                    self._problem(offset, f"invalid record opcode 0x{opcode:02x}")
-                    return
-                if first and opcode != _OP_HEADER:
-                    self._problem(offset, "first record is not a Header")
-                    return
-                first = False
-                if opcode == _OP_DATA_END:
-                    body = fh.read(length)
-                    stored = _u32(body, 0) if length >= 4 else 0
-                    if stored != 0 and stored != crc:
-                        raise self._error(
-                            "corrupt: data section CRC mismatch (bytes changed after writing)"
-                        )
-                    return
-                if opcode == _OP_FOOTER:
-                    return
-                body = fh.read(length)
-                crc = zlib.crc32(body, zlib.crc32(head, crc))
-                try:
-                    yield from self._records(opcode, body)
-                except (ValueError, struct.error, UnicodeDecodeError) as exc:
-                    self._problem(offset, f"corrupt record (opcode 0x{opcode:02x}): {exc}")
-                    return
-                offset += 9 + length
+            if magic != MAGIC:
+                if MAGIC.startswith(magic):
+                    raise self._error("truncated inside the MCAP magic; nothing recoverable")
+                raise self._error(f"not an MCAP file (starts with {magic[:8]!r})")
+            fh.seek(0)
+            source = _WholeReads(fh, self.size)
+            stream = _Records(cast(IO[bytes], source), validate_crcs=True).records
+            try:
+                header = next(stream)
+            except _Cut:
+                raise self._error("truncated inside its MCAP header; nothing recoverable") from None
+            except _DAMAGE as exc:
+                raise self._error(f"corrupt MCAP header: {exc}") from None
+            if not isinstance(header, Header):
+                raise self._error(f"corrupt: first record is a {type(header).__name__}")
+            if header.profile != "ros2":
+                raise self._error(
+                    f"not a ROS 2 bag: MCAP profile is {header.profile!r}, expected 'ros2'"
+                )
+            self.library = header.library
+            try:
+                for record in stream:
+                    if isinstance(record, (DataEnd, Footer)):
+                        return
+                    yield record
+            except _Cut as cut:
+                self._stop(fh.tell(), str(cut))
+            except CRCValidationError as exc:
+                if isinstance(exc.record, DataEnd):
+                    raise self._error(
+                        "corrupt: data section CRC mismatch (bytes changed after writing)"
+                    ) from None
+                self._stop(fh.tell(), f"corrupt record: {exc}")
+            except _DAMAGE as exc:
+                self._stop(fh.tell(), f"corrupt record: {type(exc).__name__}: {exc}")
 
-    def _records(self, opcode: int, body: bytes) -> Iterator[tuple[str, Any]]:
-        if opcode == _OP_CHUNK:
-            records = _inflate_chunk(body)
-            parsed: list[tuple[str, Any]] = []  # parse all first: a bad chunk yields nothing
-            for inner, buf, start, end in _chunk_records(records):
-                if inner == _OP_MESSAGE:
-                    parsed.append(("message", _parse_message(buf, start, end)))
-                elif inner == _OP_SCHEMA:
-                    parsed.append(("schema", _parse_schema(buf[start:end])))
-                elif inner == _OP_CHANNEL:
-                    parsed.append(("channel", _parse_channel(buf[start:end])))
-            yield from parsed
-        elif opcode == _OP_MESSAGE:
-            yield "message", _parse_message(body)
-        elif opcode == _OP_SCHEMA:
-            yield "schema", _parse_schema(body)
-        elif opcode == _OP_CHANNEL:
-            yield "channel", _parse_channel(body)
-
-    def _problem(self, offset: int, problem: str) -> None:
-        if self.info.has_footer:
+    def _stop(self, offset: int, problem: str) -> None:
+        if self.has_footer:
             raise self._error(f"corrupt: {problem} at byte {offset}")
-        raise _Stop(offset, problem)
+        self.problem = f"truncated: {problem} (at byte {offset} of {self.size})"
 
 
 def _bag_files(path: Path) -> tuple[list[Path], dict[str, Any] | None]:
@@ -511,9 +242,9 @@ def _bag_files(path: Path) -> tuple[list[Path], dict[str, Any] | None]:
 class BagReader:
     """A rosbag2 MCAP bag: a ``.mcap`` file or a bag directory (several files in order).
 
-    Opening reads the summary (or, for a file without footer, scans it); messages are read on
-    demand. ``truncated`` is True when some file had no valid footer; ``problems`` says where
-    each stopped, and ``message_count`` counts what is recoverable.
+    Opening walks every file once (schemas, channels, counts; messages are read on demand).
+    ``truncated`` is True when some file had no valid footer; ``problems`` says where each
+    stopped, and ``message_count`` counts what is recoverable.
     """
 
     def __init__(self, path: str | Path) -> None:
@@ -530,14 +261,13 @@ class BagReader:
             self._check_file(mf)
 
     def _check_file(self, mf: _McapFile) -> None:
-        info = mf.info
-        for channel in info.channels.values():
-            where = f"{info.path}: topic {channel.topic}"
+        for channel in mf.channels.values():
+            where = f"{mf.path}: topic {channel.topic}"
             if channel.message_encoding != "cdr":
                 raise BagError(
                     f"{where}: message encoding {channel.message_encoding!r}, expected 'cdr'"
                 )
-            schema = info.schemas.get(channel.schema_id)
+            schema = mf.schemas.get(channel.schema_id)
             if schema is None:
                 raise BagError(f"{where}: no schema (schema id {channel.schema_id} not in file)")
             if schema.encoding != "ros2msg":
@@ -545,23 +275,20 @@ class BagReader:
                     f"{where}: schema encoding {schema.encoding!r} of {schema.name} is not "
                     "supported (expected 'ros2msg')"
                 )
-            self._decoder(info.path, schema)  # parse now: a bad schema fails at open
-            self._check_complete(info.path, schema)
+            self._decoder(mf.path, schema)  # parse now: a bad schema fails at open
+            self._check_complete(mf.path, schema)
             known = self._topics.get(channel.topic)
             if known is not None and known != schema.name:
                 raise BagError(f"{where}: type {schema.name} here, {known} in an earlier file")
             self._topics[channel.topic] = schema.name
             self._qos.setdefault(channel.topic, channel.metadata.get("offered_qos_profiles", ""))
             self._schema_text.setdefault(schema.name, schema.data.decode("utf-8", "replace"))
-            self._counts[channel.topic] = self._counts.get(channel.topic, 0) + info.counts.get(
-                channel.id, 0
-            )
+            self._counts[channel.topic] = self._counts.get(channel.topic, 0) + mf.counts[channel.id]
 
-    def _check_complete(self, path: Path, schema: _Schema) -> None:
+    def _check_complete(self, path: Path, schema: Schema) -> None:
         """Every nested type the schema uses must be defined in it (decoders fail late)."""
-        text = schema.data.decode("utf-8", "replace")
         try:
-            parsed = parse_schema_text(schema.name, text)
+            parsed = parse_schema_text(schema.name, schema.data.decode("utf-8", "replace"))
         except SchemaError as exc:
             raise BagError(f"{path}: schema of {schema.name} cannot be parsed: {exc}") from None
         known = set(parsed) | _BUILTIN_TYPES
@@ -576,28 +303,17 @@ class BagReader:
             schema.name, {name: {f.name: f for f in fields} for name, fields in parsed.items()}
         )
 
-    def _decoder(self, path: Path, schema: _Schema) -> Any:
+    def _decoder(self, path: Path, schema: Schema) -> Any:
         key = (schema.name, schema.data)
-        decoder = self._decoders.get(key) or _DECODER_CACHE.get(key)
+        decoder = self._decoders.get(key)
         if decoder is None:
-            from mcap.records import Schema
-            from mcap_ros2.decoder import DecoderFactory
-
             try:
-                decoder = DecoderFactory().decoder_for(
-                    "cdr",
-                    Schema(
-                        id=schema.id, name=schema.name, encoding=schema.encoding, data=schema.data
-                    ),
-                )
+                decoder = DecoderFactory().decoder_for("cdr", schema)
             except Exception as exc:  # the vendored rosidl parser raises many types
                 raise BagError(f"{path}: schema of {schema.name} cannot be parsed: {exc}") from None
             if decoder is None:
                 raise BagError(f"{path}: no ROS 2 decoder for schema {schema.name}")
-            if len(_DECODER_CACHE) >= 256:
-                _DECODER_CACHE.clear()
-            _DECODER_CACHE[key] = decoder
-        self._decoders[key] = decoder
+            self._decoders[key] = decoder
         return decoder
 
     # -- summary ----------------------------------------------------------------------------------
@@ -633,23 +349,23 @@ class BagReader:
     @property
     def truncated(self) -> bool:
         """True if any file of the bag has no valid footer (e.g. its writer was killed)."""
-        return any(mf.info.truncated for mf in self._files)
+        return any(mf.truncated for mf in self._files)
 
     @property
     def problems(self) -> list[str]:
         """One line per file that could not be read completely."""
-        return [f"{mf.info.path}: {mf.info.problem}" for mf in self._files if mf.info.problem]
+        return [f"{mf.path}: {mf.problem}" for mf in self._files if mf.problem]
 
     @property
     def start_time_ns(self) -> int | None:
         """Earliest log time, or None without messages."""
-        times = [mf.info.start_ns for mf in self._files if mf.info.start_ns is not None]
+        times = [mf.start_ns for mf in self._files if mf.start_ns is not None]
         return min(times) if times else None
 
     @property
     def end_time_ns(self) -> int | None:
         """Latest log time, or None without messages."""
-        times = [mf.info.end_ns for mf in self._files if mf.info.end_ns is not None]
+        times = [mf.end_ns for mf in self._files if mf.end_ns is not None]
         return max(times) if times else None
 
     @property
@@ -661,7 +377,7 @@ class BagReader:
     @property
     def library(self) -> str:
         """The MCAP header's library string of the first file."""
-        return self._files[0].info.library
+        return self._files[0].library
 
     # -- messages ---------------------------------------------------------------------------------
     def _require_topic(self, topic: str) -> None:
@@ -669,73 +385,45 @@ class BagReader:
             known = ", ".join(sorted(self._topics)) or "none"
             raise BagError(f"{self.path}: no topic {topic} in the bag (topics: {known})")
 
-    def _selected(self, topics: Iterable[str] | None) -> set[str] | None:
-        if topics is None:
-            return None
-        chosen = {topics} if isinstance(topics, str) else set(topics)
-        for topic in chosen:
+    def _iter(self, topics: Iterable[str] | None) -> Iterator[tuple[_McapFile, Channel, Message]]:
+        chosen = None if topics is None else {topics} if isinstance(topics, str) else set(topics)
+        for topic in chosen or ():
             self._require_topic(topic)
-        return chosen
-
-    def _iter(self, topics: Iterable[str] | None) -> Iterator[tuple[_McapFile, _Channel, _Msg]]:
-        chosen = self._selected(topics)
         for mf in self._files:
-            channels: dict[int, _Channel] = dict(mf.info.channels)
-            try:
-                for kind, item in mf.walk():
-                    if kind == "channel":
-                        channels.setdefault(item.id, item)
-                    elif kind == "message":
-                        channel = channels.get(item.channel_id)
-                        if channel is None:
-                            raise BagError(
-                                f"{mf.info.path}: message on unknown channel {item.channel_id}"
-                            )
-                        if chosen is None or channel.topic in chosen:
-                            yield mf, channel, item
-            except _Stop:
-                continue  # the truncation was reported when the bag was opened
+            for record in mf.records():  # a truncated file stops where the walk at open did
+                if isinstance(record, Message):
+                    channel = mf.channels.get(record.channel_id)
+                    if channel is None:
+                        raise BagError(f"{mf.path}: message on unknown channel {record.channel_id}")
+                    if chosen is None or channel.topic in chosen:
+                        yield mf, channel, record
 
     def raw_messages(self, topics: Iterable[str] | None = None) -> Iterator[RawMessage]:
         """(topic, type, log_time_ns, CDR bytes) in file order, optionally for some topics."""
         for _mf, channel, msg in self._iter(topics):
-            yield RawMessage(channel.topic, self._topics[channel.topic], msg.log_time_ns, msg.data)
+            yield RawMessage(channel.topic, self._topics[channel.topic], msg.log_time, msg.data)
 
     def messages(self, topics: Iterable[str] | None = None) -> Iterator[BagMessage]:
         """(topic, type, log_time_ns, decoded message) in file order."""
         for mf, channel, msg in self._iter(topics):
-            schema = mf.info.schemas.get(channel.schema_id)
-            if schema is None:
-                raise BagError(f"{mf.info.path}: no schema for topic {channel.topic}")
-            decoder = self._decoder(mf.info.path, schema)
+            schema = mf.schemas[channel.schema_id]
             try:
-                decoded = decoder(msg.data)
+                decoded = self._decoder(mf.path, schema)(msg.data)
             except Exception as exc:  # struct.error, IndexError, UnicodeDecodeError, ...
                 raise BagError(
-                    f"{mf.info.path}: a {schema.name} message on {channel.topic} at "
-                    f"t={msg.log_time_ns} ns does not decode with its schema "
+                    f"{mf.path}: a {schema.name} message on {channel.topic} at "
+                    f"t={msg.log_time} ns does not decode with its schema "
                     f"({type(exc).__name__}: {exc})"
                 ) from None
-            yield BagMessage(channel.topic, schema.name, msg.log_time_ns, decoded)
+            yield BagMessage(channel.topic, schema.name, msg.log_time, decoded)
 
     def verify(self) -> int:
         """Read every byte and decode every message; returns the count, or raises BagError."""
         return sum(1 for _ in self.messages())
 
     # -- arrays -----------------------------------------------------------------------------------
-    def _fields_of(self, type_name: str) -> dict[str, dict[str, MsgField]]:
-        cached = self._field_types.get(type_name)
-        if cached is None:
-            try:
-                parsed = parse_schema_text(type_name, self.schema_text(type_name))
-            except SchemaError as exc:
-                raise BagError(f"{self.path}: {exc}") from None
-            cached = {name: {f.name: f for f in fields} for name, fields in parsed.items()}
-            self._field_types[type_name] = cached
-        return cached
-
     def _leaf(self, type_name: str, path: str) -> MsgField:
-        types = self._fields_of(type_name)
+        types = self._field_types[type_name]
         current = type_name
         parts = path.split(".")
         for i, part in enumerate(parts):
@@ -775,7 +463,7 @@ class BagReader:
         for name, values in columns.items():
             leaf = leaves[name]
             if leaf.base_type in PRIMITIVE_TYPES and not leaf.is_array:
-                out[name] = np.asarray(values, dtype=_DTYPES[leaf.base_type])
+                out[name] = np.asarray(values, dtype=DTYPES[leaf.base_type])
             else:
                 arr = np.empty(len(values), dtype=object)
                 arr[:] = values
