@@ -19,24 +19,7 @@ from rosbags.serde import SerdeError
 from rosbags.typesys import Stores, TypesysError, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
-# numpy dtypes of the ROS primitive types (arrays in rosbags, columns in BagReader.to_arrays).
-DTYPES: dict[str, Any] = {
-    "bool": np.bool_,
-    "byte": np.uint8,
-    "char": np.int8,
-    "float32": np.float32,
-    "float64": np.float64,
-    "int8": np.int8,
-    "uint8": np.uint8,
-    "int16": np.int16,
-    "uint16": np.uint16,
-    "int32": np.int32,
-    "uint32": np.uint32,
-    "int64": np.int64,
-    "uint64": np.uint64,
-    "string": np.str_,
-    "wstring": np.str_,
-}
+from hev_em.bag.schema import DTYPES
 
 
 class EncodeError(ValueError):
@@ -117,4 +100,4 @@ def _scalar(base: str, value: Any) -> Any:
     return value
 
 
-__all__ = ["DTYPES", "EncodeError", "encode", "typestore"]
+__all__ = ["EncodeError", "encode", "typestore"]

@@ -30,8 +30,7 @@ from mcap.records import Channel, DataEnd, Footer, Header, McapRecord, Message, 
 from mcap.stream_reader import CRCValidationError, StreamReader
 from mcap_ros2.decoder import DecoderFactory
 
-from hev_em.bag.cdr import DTYPES
-from hev_em.bag.schema import PRIMITIVE_TYPES, MsgField, SchemaError, parse_schema_text
+from hev_em.bag.schema import DTYPES, PRIMITIVE_TYPES, MsgField, SchemaError, parse_schema_text
 
 MAGIC = b"\x89MCAP0\r\n"
 _FOOTER_BYTES = 9 + 20  # opcode, length, summary_start, summary_offset_start, summary_crc

@@ -2,15 +2,11 @@
 
 rosbag2 stores, per message type, the type's own ``.msg`` text followed by every (transitive)
 dependency, each after a line of 80 ``=`` and a line ``MSG: <name>``. This module builds that
-text the way rosbag2's ``LocalMessageDefinitionSource`` does (so our bags carry the same bytes
-as a bag recorded by ``ros2 bag record``), without importing rclpy: the writer can run offline.
-
-rosbag2's own convention, checked against its source and tests: the ``MSG:`` line names the
-dependency as the parent ``.msg`` spells it, i.e. ``MSG: std_msgs/Header`` (a type from the same
-package, written bare as ``KeyValue``, becomes ``diagnostic_msgs/KeyValue``); dependencies of one
-definition come in sorted order, depth first, each type once; a ``\\n`` separates a definition
-from the next delimiter. ``full_names=True`` writes ``MSG: pkg/msg/Type`` instead; readers
-(mcap_ros2, rosbags, Foxglove) accept both forms.
+text the way rosbag2's ``LocalMessageDefinitionSource`` does, without rclpy (the writer runs
+offline): dependencies of one definition sorted as the ``.msg`` spells them (``pkg/Type``),
+depth first, each type once, a ``\\n`` before each delimiter. ``full_names=True`` writes
+``MSG: pkg/msg/Type`` (see docs/bag_format.md). Definitions are parsed by rosbags' ``.msg``
+parser (``get_types_from_msg``), which resolves bare names into the referencing package.
 """
 
 from __future__ import annotations
@@ -25,42 +21,40 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from rosbags.interfaces import Nodetype
 from rosbags.typesys import TypesysError, get_types_from_msg
 
 SCHEMA_ENCODING = "ros2msg"
 DELIMITER = "=" * 80
-
-# Types with a CDR encoding of their own; everything else names a message.
-PRIMITIVE_TYPES = frozenset(
-    {
-        "bool",
-        "byte",
-        "char",
-        "float32",
-        "float64",
-        "int8",
-        "uint8",
-        "int16",
-        "uint16",
-        "int32",
-        "uint32",
-        "int64",
-        "uint64",
-        "string",
-        "wstring",
-    }
-)
-
+# numpy dtypes of the ROS primitive types (CDR scalars and strings); other types are messages.
+DTYPES: dict[str, Any] = {
+    "bool": np.bool_,
+    "byte": np.uint8,
+    "char": np.int8,
+    "float32": np.float32,
+    "float64": np.float64,
+    "int8": np.int8,
+    "uint8": np.uint8,
+    "int16": np.int16,
+    "uint16": np.uint16,
+    "int32": np.int32,
+    "uint32": np.uint32,
+    "int64": np.int64,
+    "uint64": np.uint64,
+    "string": np.str_,
+    "wstring": np.str_,
+}
+PRIMITIVE_TYPES = frozenset(DTYPES)
 _NAME = r"[A-Za-z][A-Za-z0-9_]*"
 _TYPE_NAME_RE = re.compile(rf"^({_NAME})/(?:({_NAME})/)?({_NAME})$")
-
 # The repository checkout this file lives in (if it is one), for the msg_defs fallback.
 _REPO_ROOT = Path(__file__).resolve().parents[2]
+SearchKey = tuple[Path, ...] | None
 
 
 class SchemaError(LookupError):
-    """A message type name is malformed, or its ``.msg`` definition cannot be found or read."""
+    """A type name is malformed, or its definition cannot be found, read or parsed."""
 
 
 @dataclass(frozen=True)
@@ -92,8 +86,16 @@ def split_type_name(type_name: str) -> tuple[str, str, str]:
 
 def full_type_name(type_name: str) -> str:
     """The canonical ``pkg/msg/Type`` spelling of a type name."""
-    pkg, interface, name = split_type_name(type_name)
-    return f"{pkg}/{interface}/{name}"
+    return "/".join(split_type_name(type_name))
+
+
+def _short_name(type_name: str) -> str:
+    pkg, _interface, name = split_type_name(type_name)
+    return f"{pkg}/{name}"
+
+
+def _key(search_path: Sequence[Path] | None) -> SearchKey:
+    return tuple(Path(p) for p in search_path) if search_path is not None else None
 
 
 def default_search_path() -> list[Path]:
@@ -102,64 +104,34 @@ def default_search_path() -> list[Path]:
     Order: ``$AMENT_PREFIX_PATH`` prefixes, the active venv and interpreter prefix (the ROS
     wheels install ``share/<pkg>/msg`` there), and the repo's built ``install/`` tree.
     """
-    roots: list[Path] = []
-    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
-        if prefix:
-            roots.append(Path(prefix) / "share")
-    venv = os.environ.get("VIRTUAL_ENV")
-    if venv:
-        roots.append(Path(venv) / "share")
-    roots.append(Path(sys.prefix) / "share")
+    prefixes = [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+    prefixes += [os.environ.get("VIRTUAL_ENV", ""), sys.prefix]
+    roots = [Path(p) / "share" for p in prefixes if p]
     install = _REPO_ROOT / "install"
     if install.is_dir():
         roots.extend(sorted(p / "share" for p in install.iterdir() if (p / "share").is_dir()))
-    unique: list[Path] = []
-    for root in roots:
-        if root not in unique:
-            unique.append(root)
-    return unique
-
-
-def _repo_msg_dir(pkg: str) -> Path | None:
-    """The source ``msg/`` dir of an interface package in this repo (hev_em_msgs: msg_defs/)."""
-    if pkg == "hev_em_msgs":
-        candidate = _REPO_ROOT / "msg_defs" / "msg"
-        if (_REPO_ROOT / "msg_defs" / "package.xml").is_file() and candidate.is_dir():
-            return candidate
-    return None
+    return list(dict.fromkeys(roots))
 
 
 def _ament_share(pkg: str) -> Path | None:
     try:
         from ament_index_python.packages import get_package_share_directory
-    except ImportError:
-        return None
-    try:
+
         return Path(get_package_share_directory(pkg))
-    except Exception:  # PackageNotFoundError, or a ValueError without AMENT_PREFIX_PATH
+    except Exception:  # ImportError, PackageNotFoundError, ValueError without AMENT_PREFIX_PATH
         return None
-
-
-def _candidate_files(
-    pkg: str, interface: str, name: str, search_path: Sequence[Path] | None
-) -> list[Path]:
-    files: list[Path] = []
-    if search_path is not None:
-        files.extend(Path(root) / pkg / interface / f"{name}.msg" for root in search_path)
-    share = _ament_share(pkg)
-    if share is not None:
-        files.append(share / interface / f"{name}.msg")
-    files.extend(root / pkg / interface / f"{name}.msg" for root in default_search_path())
-    repo_dir = _repo_msg_dir(pkg)
-    if repo_dir is not None and interface == "msg":
-        files.append(repo_dir / f"{name}.msg")
-    return files
 
 
 @functools.lru_cache(maxsize=256)
-def _find_msg_file_cached(type_name: str, search_path: tuple[Path, ...] | None) -> Path:
+def _find_msg_file_cached(type_name: str, search_path: SearchKey) -> Path:
     pkg, interface, name = split_type_name(type_name)
-    tried = _candidate_files(pkg, interface, name, search_path)
+    roots = list(search_path or ())
+    share = _ament_share(pkg)
+    tried = [root / pkg / interface / f"{name}.msg" for root in roots]
+    tried += [share / interface / f"{name}.msg"] if share is not None else []
+    tried += [root / pkg / interface / f"{name}.msg" for root in default_search_path()]
+    if pkg == "hev_em_msgs" and (_REPO_ROOT / "msg_defs" / "package.xml").is_file():
+        tried.append(_REPO_ROOT / "msg_defs" / interface / f"{name}.msg")
     for path in tried:
         if path.is_file():
             return path
@@ -176,8 +148,7 @@ def find_msg_file(type_name: str, search_path: Sequence[Path] | None = None) -> 
     ``search_path`` (share-like roots) is tried first, then the ament index, then
     :func:`default_search_path`, then the repo's ``msg_defs/msg`` for ``hev_em_msgs``.
     """
-    key = tuple(Path(p) for p in search_path) if search_path is not None else None
-    return _find_msg_file_cached(full_type_name(type_name), key)
+    return _find_msg_file_cached(full_type_name(type_name), _key(search_path))
 
 
 @functools.lru_cache(maxsize=256)
@@ -193,42 +164,30 @@ def msg_text(type_name: str, search_path: Sequence[Path] | None = None) -> str:
     return _read_text(find_msg_file(type_name, search_path))
 
 
-def _parse(text: str, type_name: str) -> dict[str, list[MsgField]]:
-    """Fields of every type a ``ros2msg`` text defines (rosbags' parser), by full type name."""
+@functools.lru_cache(maxsize=256)
+def _parse(text: str, type_name: str) -> tuple[tuple[str, tuple[MsgField, ...]], ...]:
+    """Fields of every type a ``ros2msg`` text defines, in order (cached: parsing takes ms)."""
     try:
         types = get_types_from_msg(text, type_name)
     except TypesysError as exc:
         where = "; ".join(str(exc).splitlines()[2:])[:200]
         raise SchemaError(f"cannot parse the definition of {type_name} ({where})") from None
-    return {name: [_field(*f) for f in fields] for name, (_consts, fields) in types.items()}
+    return tuple((name, tuple(_field(*f) for f in fields)) for name, (_, fields) in types.items())
 
 
 def _field(name: str, desc: Any) -> MsgField:
     kind, spec = desc
-    if kind == Nodetype.BASE:
-        return MsgField(name, spec[0])
-    if kind == Nodetype.NAME:
-        return MsgField(name, spec)
+    if kind in (Nodetype.BASE, Nodetype.NAME):
+        return MsgField(name, spec[0] if kind == Nodetype.BASE else spec)
     (item_kind, item_spec), size = spec
     base = item_spec[0] if item_kind == Nodetype.BASE else item_spec
-    bounded = kind == Nodetype.SEQUENCE and size > 0
-    return MsgField(name, base, True, size if size else None, bounded)
+    return MsgField(name, base, True, size or None, kind == Nodetype.SEQUENCE and size > 0)
 
 
 def parse_fields(type_name: str, search_path: Sequence[Path] | None = None) -> list[MsgField]:
     """The fields of a message type, in order, with nested types as full names."""
-    return list(_parse_fields_cached(full_type_name(type_name), _key(search_path)))
-
-
-def _key(search_path: Sequence[Path] | None) -> tuple[Path, ...] | None:
-    return tuple(Path(p) for p in search_path) if search_path is not None else None
-
-
-@functools.lru_cache(maxsize=256)
-def _parse_fields_cached(
-    type_name: str, search_path: tuple[Path, ...] | None
-) -> tuple[MsgField, ...]:
-    return tuple(_parse(msg_text(type_name, search_path), type_name)[type_name])
+    name = full_type_name(type_name)
+    return list(dict(_parse(msg_text(name, search_path), name))[name])
 
 
 def parse_schema_text(type_name: str, text: str) -> dict[str, list[MsgField]]:
@@ -237,22 +196,7 @@ def parse_schema_text(type_name: str, text: str) -> dict[str, list[MsgField]]:
     The first block is ``type_name`` itself; each later block names itself on a ``MSG:`` line
     (either spelling). Used on schemas read from a bag, which may differ from local files.
     """
-    return _parse(text, full_type_name(type_name))
-
-
-def _dependencies(type_name: str, search_path: tuple[Path, ...] | None) -> list[str]:
-    """Full names of the message types one definition references, as rosbag2 orders them.
-
-    rosbag2 keeps the names as the ``.msg`` spells them (``pkg/Type``) in a ``std::set``, so
-    they come sorted byte-wise in that spelling.
-    """
-    names = {f.base_type for f in parse_fields(type_name, search_path) if not f.is_primitive}
-    return sorted(names, key=_short_name)
-
-
-def _short_name(type_name: str) -> str:
-    pkg, _interface, name = split_type_name(type_name)
-    return f"{pkg}/{name}"
+    return {name: list(fields) for name, fields in _parse(text, full_type_name(type_name))}
 
 
 def schema_text(
@@ -263,22 +207,20 @@ def schema_text(
 
 
 @functools.lru_cache(maxsize=256)
-def _schema_text_cached(
-    type_name: str, search_path: tuple[Path, ...] | None, full_names: bool
-) -> str:
+def _schema_text_cached(type_name: str, search_path: SearchKey, full_names: bool) -> str:
     seen: set[str] = set()
 
     def append(name: str, depth: int) -> str:
         if depth > 50:
             raise SchemaError(f"{type_name}: dependency chain deeper than 50 (a cycle?)")
         parts = [msg_text(name, search_path)]
-        for canonical in _dependencies(name, search_path):
-            if canonical in seen:
+        refs = {f.base_type for f in parse_fields(name, search_path) if not f.is_primitive}
+        for dep in sorted(refs - seen, key=_short_name):  # rosbag2: a std::set of pkg/Type
+            if dep in seen:  # met deeper inside an earlier dependency
                 continue
-            seen.add(canonical)
-            label = canonical if full_names else _short_name(canonical)
-            parts.append(f"\n{DELIMITER}\nMSG: {label}\n")
-            parts.append(append(canonical, depth + 1))
+            seen.add(dep)
+            parts.append(f"\n{DELIMITER}\nMSG: {dep if full_names else _short_name(dep)}\n")
+            parts.append(append(dep, depth + 1))
         return "".join(parts)
 
     return append(type_name, 0)
@@ -291,18 +233,14 @@ def dependency_names(type_name: str, search_path: Sequence[Path] | None = None) 
 
 
 @functools.lru_cache(maxsize=256)
-def _type_hash_cached(type_name: str, search_path: tuple[Path, ...] | None) -> str:
+def _type_hash_cached(type_name: str, search_path: SearchKey) -> str:
     try:
-        msg_file = find_msg_file(type_name, search_path)
-    except SchemaError:
-        return ""
-    json_file = msg_file.with_suffix(".json")
-    try:
+        json_file = find_msg_file(type_name, search_path).with_suffix(".json")
         data = json.loads(json_file.read_text(encoding="utf-8"))
         for entry in data.get("type_hashes", []):
             if entry.get("type_name") == type_name:
                 return str(entry.get("hash_string", ""))
-    except (OSError, ValueError, AttributeError):
+    except (SchemaError, OSError, ValueError, AttributeError):
         pass
     return ""
 
@@ -318,18 +256,14 @@ def type_description_hash(type_name: str, search_path: Sequence[Path] | None = N
 
 def clear_caches() -> None:
     """Forget cached files and texts (after .msg files changed, e.g. in tests)."""
-    for cached in (
-        _find_msg_file_cached,
-        _read_text,
-        _parse_fields_cached,
-        _schema_text_cached,
-        _type_hash_cached,
-    ):
+    for cached in (_find_msg_file_cached, _read_text, _parse, _schema_text_cached):
         cached.cache_clear()
+    _type_hash_cached.cache_clear()
 
 
 __all__ = [
     "DELIMITER",
+    "DTYPES",
     "PRIMITIVE_TYPES",
     "SCHEMA_ENCODING",
     "MsgField",
