@@ -98,6 +98,3 @@ def _scalar(base: str, value: Any) -> Any:
     if base == "char" and isinstance(value, int) and -128 <= value < 0:
         return value + 256
     return value
-
-
-__all__ = ["EncodeError", "encode", "typestore"]

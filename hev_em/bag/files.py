@@ -123,6 +123,3 @@ def dump_yaml(data: Any) -> str:
     return yaml.dump(
         data, Dumper=_IndentedDumper, sort_keys=False, default_flow_style=False, width=1 << 20
     )
-
-
-__all__ = ["METADATA_FILE", "Target", "dump_yaml"]

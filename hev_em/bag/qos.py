@@ -1,10 +1,8 @@
-"""rosbag2's ``offered_qos_profiles``, as ROS 2 Jazzy writes it (bag metadata version 9).
+"""rosbag2's ``offered_qos_profiles`` (what ``ros2 bag play`` offers), as ROS 2 Jazzy writes it.
 
-rosbag2 stores the QoS profiles the publishers of a topic offered, so ``ros2 bag play`` can
-offer the same. The profile type, the policy names and the version-9 maps come from rosbags
-(``rosbags.interfaces.Qos``, ``rosbags.rosbag2.metadata``). What is ours is the text: Jazzy
-renders the list with yaml-cpp in block style, each duration a ``sec``/``nsec`` map; in the
-MCAP channel metadata that text is one string, in metadata.yaml the list itself.
+Profiles, policy names and version-9 maps are rosbags' (``rosbags.interfaces.Qos``,
+``rosbags.rosbag2.metadata``). Ours is the text: yaml-cpp's block style, as the MCAP channel
+metadata string; metadata.yaml holds the list itself.
 """
 
 from __future__ import annotations
@@ -25,8 +23,7 @@ from rosbags.interfaces import (
 from rosbags.rosbag2.errors import ReaderError
 from rosbags.rosbag2.metadata import dump_qos_v9, parse_qos
 
-# RMW_DURATION_INFINITE: what DDS reports for "no deadline / lifespan / lease".
-DURATION_INFINITE_NS = 9_223_372_036_854_775_807
+DURATION_INFINITE_NS = 9_223_372_036_854_775_807  # RMW_DURATION_INFINITE
 DURATION_UNSPECIFIED_NS = 0
 
 
@@ -57,7 +54,7 @@ class QosProfile:
     avoid_ros_namespace_conventions: bool = False
 
     def __post_init__(self) -> None:
-        self.to_qos()  # the policy names must be rosbags' (rmw's) names
+        self.to_qos()  # the policies must be rosbags' (rmw's) names
         if self.depth < 0:
             raise ValueError(f"QoS depth must be >= 0; got {self.depth}")
         for key in ("deadline_ns", "lifespan_ns", "liveliness_lease_duration_ns"):
@@ -86,30 +83,27 @@ class QosProfile:
     def from_rclpy(cls, profile: Any) -> QosProfile:
         """From an ``rclpy.qos.QoSProfile`` (e.g. ``TopicEndpointInfo.qos_profile``)."""
 
-        def policy(value: Any) -> str:
+        def name(key: str) -> str:
+            value = getattr(profile, key)
             return str(getattr(value, "name", value)).lower()
 
-        def ns(duration: Any) -> int:
-            value = int(getattr(duration, "nanoseconds", duration))
-            return min(max(value, 0), DURATION_INFINITE_NS)
+        def ns(key: str) -> int:
+            duration = getattr(profile, key)
+            return min(
+                max(int(getattr(duration, "nanoseconds", duration)), 0), DURATION_INFINITE_NS
+            )
 
         return cls(
-            history=policy(profile.history),
+            history=name("history"),
             depth=int(profile.depth),
-            reliability=policy(profile.reliability),
-            durability=policy(profile.durability),
-            deadline_ns=ns(profile.deadline),
-            lifespan_ns=ns(profile.lifespan),
-            liveliness=policy(profile.liveliness),
-            liveliness_lease_duration_ns=ns(profile.liveliness_lease_duration),
+            reliability=name("reliability"),
+            durability=name("durability"),
+            deadline_ns=ns("deadline"),
+            lifespan_ns=ns("lifespan"),
+            liveliness=name("liveliness"),
+            liveliness_lease_duration_ns=ns("liveliness_lease_duration"),
             avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions),
         )
-
-
-def _scalar(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    return str(value)
 
 
 def render_qos_profiles(profiles: Iterable[QosProfile | Mapping[str, Any]]) -> str:
@@ -121,33 +115,23 @@ def render_qos_profiles(profiles: Iterable[QosProfile | Mapping[str, Any]]) -> s
     for profile in profiles:
         item = profile.to_dict() if isinstance(profile, QosProfile) else dict(profile)
         for i, (key, value) in enumerate(item.items()):
-            lead = "  " if i else "- "
             if isinstance(value, Mapping):
-                lines.append(f"{lead}{key}:")
-                lines.extend(f"    {k}: {_scalar(v)}" for k, v in value.items())
+                lines.append(f"{'  ' if i else '- '}{key}:")
+                lines.extend(f"    {k}: {v}" for k, v in value.items())
             else:
-                lines.append(f"{lead}{key}: {_scalar(value)}")
+                text = str(value).lower() if isinstance(value, bool) else str(value)
+                lines.append(f"{'  ' if i else '- '}{key}: {text}")
     return "\n".join(lines) if lines else "[]"
 
 
-def qos_profiles_yaml(
-    depth: int = 10,
-    *,
-    reliability: str = "reliable",
-    durability: str = "volatile",
-    history: str = "keep_last",
-    **kwargs: Any,
-) -> str:
-    """One reliable/volatile/keep_last(depth) profile as rosbag2 (Jazzy) writes it.
+def qos_profiles_yaml(depth: int = 10, **kwargs: Any) -> str:
+    """One profile as rosbag2 (Jazzy) writes it: keep_last(depth), reliable, volatile.
 
     Durations default to infinite and liveliness to ``automatic``: what Fast DDS reports for a
     publisher created with a plain ``QoSProfile(depth=...)``, so what ``ros2 bag record`` stores.
-    Extra keyword arguments are :class:`QosProfile` fields.
+    Keyword arguments are :class:`QosProfile` fields.
     """
-    profile = QosProfile(
-        history=history, depth=depth, reliability=reliability, durability=durability, **kwargs
-    )
-    return render_qos_profiles([profile])
+    return render_qos_profiles([QosProfile(depth=depth, **kwargs)])
 
 
 def qos_list(text: str) -> list[Qos]:
@@ -169,14 +153,3 @@ def parse_qos_profiles(text: str) -> list[dict[str, Any]]:
     rosbags reads it, so integer policies of older bags come back as names.
     """
     return [dict(profile) for profile in dump_qos_v9(qos_list(text))]
-
-
-__all__ = [
-    "DURATION_INFINITE_NS",
-    "DURATION_UNSPECIFIED_NS",
-    "QosProfile",
-    "parse_qos_profiles",
-    "qos_list",
-    "qos_profiles_yaml",
-    "render_qos_profiles",
-]

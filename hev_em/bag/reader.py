@@ -1,15 +1,11 @@
 """Read rosbag2 MCAP bags (a ``.mcap`` file or a bag directory), including crashed recordings.
 
-Records come from mcap's ``StreamReader`` with ``validate_crcs=True``: it inflates chunks and
-checks each chunk's CRC and the data section's (DataEnd) CRC. Messages decode with
-``mcap_ros2``'s decoder factory. Opening a file walks it once, so every problem is a
-:class:`BagError` naming the file and what is wrong: missing, empty, not MCAP, not ROS 2, a
-corrupt chunk, a schema that is missing or cannot be parsed, a message its schema cannot decode.
-
-A file without a valid footer (a recorder killed with SIGKILL) is not an error: the walk stops
-at the first record that is cut or damaged, every message before it (so every complete chunk)
-is recovered, and ``truncated`` / ``problems`` say so. A file with a valid footer is trusted to
-be whole, so the same stop there is corruption. Either way a reader never hands out garbage.
+Records come from mcap's ``StreamReader(validate_crcs=True)`` (chunk and data-section CRCs),
+messages decode with ``mcap_ros2``'s decoder factory. Opening walks each file once, so every
+problem is a :class:`BagError` naming the file and what is wrong. A file without a valid footer
+(a recorder killed with SIGKILL) is read up to its first cut or damaged record: every complete
+chunk is recovered and ``truncated`` / ``problems`` say so. In a file with a valid footer the
+same stop is corruption. Either way a reader never hands out garbage.
 """
 
 from __future__ import annotations
@@ -30,11 +26,10 @@ from mcap.records import Channel, DataEnd, Footer, Header, McapRecord, Message, 
 from mcap.stream_reader import CRCValidationError, StreamReader
 from mcap_ros2.decoder import DecoderFactory
 
-from hev_em.bag.schema import DTYPES, PRIMITIVE_TYPES, MsgField, SchemaError, parse_schema_text
+from hev_em.bag.schema import DTYPES, MsgField, SchemaError, parse_schema_text
 
 MAGIC = b"\x89MCAP0\r\n"
-_FOOTER_BYTES = 9 + 20  # opcode, length, summary_start, summary_offset_start, summary_crc
-_LAST_OPCODE = 0x0F  # DataEnd; 0x80..0xFF are private records, skipped
+_TAIL = 9 + 20 + len(MAGIC)  # Footer record (summary_start, summary_offset_start, crc), magic
 # What a damaged record makes the parsers and decompressors raise (lz4: RuntimeError).
 _DAMAGE = (McapError, ValueError, struct.error, RuntimeError, zstandard.ZstdError, MemoryError)
 # Types mcap_ros2 decodes without a definition in the schema text.
@@ -68,10 +63,8 @@ class _Cut(Exception):
 
 
 class _WholeReads:
-    """A file whose reads return every byte asked for or raise :class:`_Cut`.
-
-    So a cut record is noticed before it is parsed, and a damaged length is never allocated.
-    """
+    """Reads that return every byte asked for or raise :class:`_Cut`, so a cut record is
+    noticed before it is parsed and a damaged length is never allocated."""
 
     def __init__(self, fh: IO[bytes], size: int) -> None:
         self.fh, self.size = fh, size
@@ -87,7 +80,7 @@ class _Records(StreamReader):
     """mcap's stream reader, refusing opcodes no MCAP version defines (a damaged record)."""
 
     def _read_record(self, opcode: int, length: int) -> McapRecord | None:
-        if opcode == 0 or _LAST_OPCODE < opcode < 0x80:
+        if opcode == 0 or 0x0F < opcode < 0x80:  # 0x80..0xFF are private records, skipped
             raise McapError(f"invalid record opcode 0x{opcode:02x}")
         return super()._read_record(opcode, length)
 
@@ -96,27 +89,21 @@ class _McapFile:
     """One .mcap file: its header, schemas, channels and counts, from one walk at open."""
 
     def __init__(self, path: Path) -> None:
-        self.path = path
-        try:
-            self.size = path.stat().st_size
-        except FileNotFoundError:
-            raise BagError(f"{path}: no such file") from None
-        except OSError as exc:
-            raise BagError(f"{path}: cannot read: {exc}") from None
+        self.path, self.library = path, ""
+        self.problem: str | None = None
+        if not path.exists():
+            raise BagError(f"{path}: no such file")
         if not path.is_file():
             raise BagError(f"{path}: not a regular file")
+        self.size = path.stat().st_size
         if self.size == 0:
             raise BagError(f"{path}: empty file (0 bytes), not an MCAP bag")
-        self.library = ""
-        self.problem: str | None = None
         self.schemas: dict[int, Schema] = {}
         self.channels: dict[int, Channel] = {}
         self.counts: dict[int, int] = {}
-        self.start_ns: int | None = None
-        self.end_ns: int | None = None
+        self.times: list[int] = []  # earliest and latest log time
         with self._open() as fh:
-            self.has_footer = self._check_footer(fh)
-        self.truncated = not self.has_footer
+            self.truncated = not self._check_footer(fh)
         for record in self.records():
             if isinstance(record, Schema):
                 self.schemas[record.id] = record
@@ -128,8 +115,9 @@ class _McapFile:
                     raise self._error(f"message on unknown channel {record.channel_id}")
                 self.counts[record.channel_id] += 1
                 t = record.log_time
-                self.start_ns = t if self.start_ns is None else min(self.start_ns, t)
-                self.end_ns = t if self.end_ns is None else max(self.end_ns, t)
+                self.times = (
+                    [min(self.times[0], t), max(self.times[1], t)] if self.times else [t, t]
+                )
         if self.truncated and self.problem is None:
             self.problem = "truncated: no valid footer (the writer did not finish the file)"
 
@@ -137,22 +125,20 @@ class _McapFile:
         try:
             return open(self.path, "rb")
         except OSError as exc:
-            raise BagError(f"{self.path}: cannot open: {exc}") from None
+            raise self._error(f"cannot open: {exc}") from None
 
     def _error(self, problem: str) -> BagError:
         return BagError(f"{self.path}: {problem}")
 
     def _check_footer(self, fh: IO[bytes]) -> bool:
         """True for a valid footer; a summary that fails its CRC is noted as a problem."""
-        tail_size = _FOOTER_BYTES + len(MAGIC)
-        if self.size < len(MAGIC) + tail_size:
+        if self.size < len(MAGIC) + _TAIL:
             return False
-        fh.seek(self.size - tail_size)
-        tail = fh.read(tail_size)
+        end = fh.seek(self.size - _TAIL)
+        tail = fh.read(_TAIL)
         if tail[-len(MAGIC) :] != MAGIC or tail[:9] != b"\x02" + (20).to_bytes(8, "little"):
             return False
-        footer = Footer.read(ReadDataStream(io.BytesIO(tail[9:_FOOTER_BYTES])))
-        end = self.size - tail_size
+        footer = Footer.read(ReadDataStream(io.BytesIO(tail[9:29])))
         if footer.summary_start == 0:
             return True
         if not len(MAGIC) < footer.summary_start <= end:
@@ -164,7 +150,7 @@ class _McapFile:
         return True
 
     def records(self) -> Iterator[McapRecord]:
-        """Header-checked records of the data section in file order, up to DataEnd."""
+        """Records of the data section in file order, after the header was checked."""
         with self._open() as fh:
             magic = fh.read(len(MAGIC))
             if magic != MAGIC:
@@ -172,10 +158,10 @@ class _McapFile:
                     raise self._error("truncated inside the MCAP magic; nothing recoverable")
                 raise self._error(f"not an MCAP file (starts with {magic[:8]!r})")
             fh.seek(0)
-            source = _WholeReads(fh, self.size)
-            stream = _Records(cast(IO[bytes], source), validate_crcs=True).records
+            stream = _Records(cast(IO[bytes], _WholeReads(fh, self.size)), validate_crcs=True)
+            records = stream.records
             try:
-                header = next(stream)
+                header = next(records)
             except _Cut:
                 raise self._error("truncated inside its MCAP header; nothing recoverable") from None
             except _DAMAGE as exc:
@@ -184,11 +170,11 @@ class _McapFile:
                 raise self._error(f"corrupt: first record is a {type(header).__name__}")
             if header.profile != "ros2":
                 raise self._error(
-                    f"not a ROS 2 bag: MCAP profile is {header.profile!r}, expected 'ros2'"
+                    f"not a ROS 2 bag: MCAP profile is {header.profile!r}, not 'ros2'"
                 )
             self.library = header.library
             try:
-                for record in stream:
+                for record in records:
                     if isinstance(record, (DataEnd, Footer)):
                         return
                     yield record
@@ -196,15 +182,13 @@ class _McapFile:
                 self._stop(fh.tell(), str(cut))
             except CRCValidationError as exc:
                 if isinstance(exc.record, DataEnd):
-                    raise self._error(
-                        "corrupt: data section CRC mismatch (bytes changed after writing)"
-                    ) from None
+                    raise self._error("corrupt: data section CRC mismatch") from None
                 self._stop(fh.tell(), f"corrupt record: {exc}")
             except _DAMAGE as exc:
                 self._stop(fh.tell(), f"corrupt record: {type(exc).__name__}: {exc}")
 
     def _stop(self, offset: int, problem: str) -> None:
-        if self.has_footer:
+        if not self.truncated:
             raise self._error(f"corrupt: {problem} at byte {offset}")
         self.problem = f"truncated: {problem} (at byte {offset} of {self.size})"
 
@@ -219,15 +203,14 @@ def _bag_files(path: Path) -> tuple[list[Path], dict[str, Any] | None]:
     metadata: dict[str, Any] | None = None
     if meta_path.is_file():
         try:
-            loaded = yaml.safe_load(meta_path.read_text(encoding="utf-8"))
-            metadata = loaded["rosbag2_bagfile_information"]
-            names = [str(p) for p in metadata["relative_file_paths"]]
+            metadata = yaml.safe_load(meta_path.read_text(encoding="utf-8"))
+            metadata = cast(dict[str, Any], metadata)["rosbag2_bagfile_information"]
+            files = [path / str(name) for name in metadata["relative_file_paths"]]
             storage = metadata.get("storage_identifier", "mcap")
         except (OSError, yaml.YAMLError, KeyError, TypeError) as exc:
             raise BagError(f"{meta_path}: not a rosbag2 metadata file ({exc})") from None
         if storage != "mcap":
             raise BagError(f"{path}: storage is {storage!r}; only 'mcap' bags are supported")
-        files = [path / name for name in names]
         missing = [str(f) for f in files if not f.is_file()]
         if missing:
             raise BagError(f"{meta_path}: lists missing file(s) {', '.join(missing)}")
@@ -241,8 +224,8 @@ def _bag_files(path: Path) -> tuple[list[Path], dict[str, Any] | None]:
 class BagReader:
     """A rosbag2 MCAP bag: a ``.mcap`` file or a bag directory (several files in order).
 
-    Opening walks every file once (schemas, channels, counts; messages are read on demand).
-    ``truncated`` is True when some file had no valid footer; ``problems`` says where each
+    Opening walks every file (schemas, channels, counts); messages are read on demand.
+    ``truncated`` is True when some file had no valid footer, ``problems`` says where each
     stopped, and ``message_count`` counts what is recoverable.
     """
 
@@ -251,61 +234,68 @@ class BagReader:
         self.files, self.metadata = _bag_files(self.path)
         self._files = [_McapFile(f) for f in self.files]
         self._decoders: dict[tuple[str, bytes], Any] = {}
-        self._field_types: dict[str, dict[str, dict[str, MsgField]]] = {}
+        self._fields: dict[str, dict[str, dict[str, MsgField]]] = {}  # type -> type -> fields
         self._topics: dict[str, str] = {}
         self._qos: dict[str, str] = {}
         self._counts: dict[str, int] = {}
         self._schema_text: dict[str, str] = {}
         for mf in self._files:
-            self._check_file(mf)
-
-    def _check_file(self, mf: _McapFile) -> None:
-        for channel in mf.channels.values():
-            where = f"{mf.path}: topic {channel.topic}"
-            if channel.message_encoding != "cdr":
-                raise BagError(
-                    f"{where}: message encoding {channel.message_encoding!r}, expected 'cdr'"
+            for channel in mf.channels.values():
+                schema = self._check_channel(mf, channel)
+                self._topics[channel.topic] = schema.name
+                self._qos.setdefault(
+                    channel.topic, channel.metadata.get("offered_qos_profiles", "")
                 )
-            schema = mf.schemas.get(channel.schema_id)
-            if schema is None:
-                raise BagError(f"{where}: no schema (schema id {channel.schema_id} not in file)")
-            if schema.encoding != "ros2msg":
-                raise BagError(
-                    f"{where}: schema encoding {schema.encoding!r} of {schema.name} is not "
-                    "supported (expected 'ros2msg')"
-                )
-            self._decoder(mf.path, schema)  # parse now: a bad schema fails at open
-            self._check_complete(mf.path, schema)
-            known = self._topics.get(channel.topic)
-            if known is not None and known != schema.name:
-                raise BagError(f"{where}: type {schema.name} here, {known} in an earlier file")
-            self._topics[channel.topic] = schema.name
-            self._qos.setdefault(channel.topic, channel.metadata.get("offered_qos_profiles", ""))
-            self._schema_text.setdefault(schema.name, schema.data.decode("utf-8", "replace"))
-            self._counts[channel.topic] = self._counts.get(channel.topic, 0) + mf.counts[channel.id]
+                self._schema_text.setdefault(schema.name, schema.data.decode("utf-8", "replace"))
+                count = self._counts.get(channel.topic, 0) + mf.counts[channel.id]
+                self._counts[channel.topic] = count
+        self.message_count = self.recovered_message_count = sum(self._counts.values())
+        self.truncated = any(mf.truncated for mf in self._files)
+        self.problems = [f"{mf.path}: {mf.problem}" for mf in self._files if mf.problem]
+        times = [t for mf in self._files for t in mf.times]
+        self.start_time_ns = min(times) if times else None
+        self.end_time_ns = max(times) if times else None
+        self.duration_ns = max(times) - min(times) if times else 0
+        self.library = self._files[0].library
 
-    def _check_complete(self, path: Path, schema: Schema) -> None:
-        """Every nested type the schema uses must be defined in it (decoders fail late)."""
+    def _check_channel(self, mf: _McapFile, channel: Channel) -> Schema:
+        """The channel's schema, if it is ros2msg, parses, is complete and keeps the topic type."""
+        where = f"{mf.path}: topic {channel.topic}"
+        if channel.message_encoding != "cdr":
+            raise BagError(
+                f"{where}: message encoding {channel.message_encoding!r}, expected 'cdr'"
+            )
+        schema = mf.schemas.get(channel.schema_id)
+        if schema is None:
+            raise BagError(f"{where}: no schema (schema id {channel.schema_id} not in file)")
+        if schema.encoding != "ros2msg":
+            raise BagError(
+                f"{where}: schema encoding {schema.encoding!r} of {schema.name} is not "
+                "supported (expected 'ros2msg')"
+            )
+        self._decoder(mf.path, schema)  # parse now: a bad schema fails at open
         try:
             parsed = parse_schema_text(schema.name, schema.data.decode("utf-8", "replace"))
         except SchemaError as exc:
-            raise BagError(f"{path}: schema of {schema.name} cannot be parsed: {exc}") from None
-        known = set(parsed) | _BUILTIN_TYPES
-        for type_name, fields in parsed.items():
+            raise BagError(f"{mf.path}: schema of {schema.name} cannot be parsed: {exc}") from None
+        for type_name, fields in parsed.items():  # mcap_ros2 would only fail when decoding
             for f in fields:
-                if not f.is_primitive and f.base_type not in known:
+                if not f.is_primitive and f.base_type not in {*parsed, *_BUILTIN_TYPES}:
                     raise BagError(
-                        f"{path}: schema of {schema.name} lacks the definition of "
+                        f"{mf.path}: schema of {schema.name} lacks the definition of "
                         f"{f.base_type} (field {f.name} of {type_name})"
                     )
-        self._field_types.setdefault(
+        self._fields.setdefault(
             schema.name, {name: {f.name: f for f in fields} for name, fields in parsed.items()}
         )
+        known = self._topics.get(channel.topic)
+        if known is not None and known != schema.name:
+            raise BagError(f"{where}: type {schema.name} here, {known} in an earlier file")
+        return schema
 
     def _decoder(self, path: Path, schema: Schema) -> Any:
         key = (schema.name, schema.data)
-        decoder = self._decoders.get(key)
-        if decoder is None:
+        if key not in self._decoders:
             try:
                 decoder = DecoderFactory().decoder_for("cdr", schema)
             except Exception as exc:  # the vendored rosidl parser raises many types
@@ -313,9 +303,8 @@ class BagReader:
             if decoder is None:
                 raise BagError(f"{path}: no ROS 2 decoder for schema {schema.name}")
             self._decoders[key] = decoder
-        return decoder
+        return self._decoders[key]
 
-    # -- summary ----------------------------------------------------------------------------------
     def topics(self) -> dict[str, str]:
         """Topic -> message type name (``pkg/msg/Type``)."""
         return dict(self._topics)
@@ -335,50 +324,6 @@ class BagReader:
             raise BagError(f"{self.path}: no schema for {type_name}")
         return self._schema_text[type_name]
 
-    @property
-    def message_count(self) -> int:
-        """All (recoverable) messages."""
-        return sum(self._counts.values())
-
-    @property
-    def recovered_message_count(self) -> int:
-        """Messages that can be read; for a truncated bag, what was recovered."""
-        return self.message_count
-
-    @property
-    def truncated(self) -> bool:
-        """True if any file of the bag has no valid footer (e.g. its writer was killed)."""
-        return any(mf.truncated for mf in self._files)
-
-    @property
-    def problems(self) -> list[str]:
-        """One line per file that could not be read completely."""
-        return [f"{mf.path}: {mf.problem}" for mf in self._files if mf.problem]
-
-    @property
-    def start_time_ns(self) -> int | None:
-        """Earliest log time, or None without messages."""
-        times = [mf.start_ns for mf in self._files if mf.start_ns is not None]
-        return min(times) if times else None
-
-    @property
-    def end_time_ns(self) -> int | None:
-        """Latest log time, or None without messages."""
-        times = [mf.end_ns for mf in self._files if mf.end_ns is not None]
-        return max(times) if times else None
-
-    @property
-    def duration_ns(self) -> int:
-        """End minus start log time (0 without messages)."""
-        start, end = self.start_time_ns, self.end_time_ns
-        return end - start if start is not None and end is not None else 0
-
-    @property
-    def library(self) -> str:
-        """The MCAP header's library string of the first file."""
-        return self._files[0].library
-
-    # -- messages ---------------------------------------------------------------------------------
     def _require_topic(self, topic: str) -> None:
         if topic not in self._topics:
             known = ", ".join(sorted(self._topics)) or "none"
@@ -410,9 +355,8 @@ class BagReader:
                 decoded = self._decoder(mf.path, schema)(msg.data)
             except Exception as exc:  # struct.error, IndexError, UnicodeDecodeError, ...
                 raise BagError(
-                    f"{mf.path}: a {schema.name} message on {channel.topic} at "
-                    f"t={msg.log_time} ns does not decode with its schema "
-                    f"({type(exc).__name__}: {exc})"
+                    f"{mf.path}: a {schema.name} message on {channel.topic} at t={msg.log_time} "
+                    f"ns does not decode with its schema ({type(exc).__name__}: {exc})"
                 ) from None
             yield BagMessage(channel.topic, schema.name, msg.log_time, decoded)
 
@@ -420,24 +364,21 @@ class BagReader:
         """Read every byte and decode every message; returns the count, or raises BagError."""
         return sum(1 for _ in self.messages())
 
-    # -- arrays -----------------------------------------------------------------------------------
     def _leaf(self, type_name: str, path: str) -> MsgField:
-        types = self._field_types[type_name]
-        current = type_name
-        parts = path.split(".")
+        """The field at a dotted path, descending through nested (non-array) messages."""
+        current, parts = type_name, path.split(".")
         for i, part in enumerate(parts):
-            fields = types.get(current)
-            if fields is None or part not in fields:
-                known = ", ".join(fields) if fields else "?"
+            fields = self._fields[type_name].get(current, {})
+            if part not in fields:
+                known = ", ".join(fields) or "?"
                 raise BagError(
                     f"{self.path}: {type_name} has no field {path!r} ({current} fields: {known})"
                 )
-            item = fields[part]
-            if i < len(parts) - 1:
-                if item.is_primitive or item.is_array:
-                    raise BagError(f"{self.path}: {type_name}.{path}: cannot descend into {part}")
-                current = item.base_type
-        return item
+            leaf = fields[part]
+            if i < len(parts) - 1 and (leaf.is_primitive or leaf.is_array):
+                raise BagError(f"{self.path}: {type_name}.{path}: cannot descend into {part}")
+            current = leaf.base_type
+        return leaf
 
     def to_arrays(self, topic: str, fields: Sequence[str]) -> dict[str, np.ndarray]:
         """Numpy arrays of the given (dotted) fields of a topic, plus ``log_time_ns``.
@@ -446,31 +387,27 @@ class BagReader:
         messages come back as object arrays.
         """
         self._require_topic(topic)
-        type_name = self._topics[topic]
-        leaves = {name: self._leaf(type_name, name) for name in fields}
-        paths = {name: name.split(".") for name in fields}
+        leaves = {name: self._leaf(self._topics[topic], name) for name in fields}
         columns: dict[str, list[Any]] = {name: [] for name in fields}
         times: list[int] = []
         for record in self.messages([topic]):
             times.append(record.log_time_ns)
-            for name, parts in paths.items():
+            for name, column in columns.items():
                 value = record.msg
-                for part in parts:
+                for part in name.split("."):
                     value = getattr(value, part)
-                columns[name].append(value)
+                column.append(value)
         out: dict[str, np.ndarray] = {"log_time_ns": np.asarray(times, dtype=np.int64)}
         for name, values in columns.items():
             leaf = leaves[name]
-            if leaf.base_type in PRIMITIVE_TYPES and not leaf.is_array:
+            if leaf.is_primitive and not leaf.is_array:
                 out[name] = np.asarray(values, dtype=DTYPES[leaf.base_type])
             else:
-                arr = np.empty(len(values), dtype=object)
-                arr[:] = values
-                out[name] = arr
+                out[name] = np.empty(len(values), dtype=object)
+                out[name][:] = values
         return out
 
-    # -- context manager (files are opened per operation) -----------------------------------------
-    def __enter__(self) -> BagReader:
+    def __enter__(self) -> BagReader:  # files are opened per operation: nothing to close
         return self
 
     def __exit__(self, *exc_info: object) -> None:
@@ -479,6 +416,3 @@ class BagReader:
     def __repr__(self) -> str:
         state = ", truncated" if self.truncated else ""
         return f"BagReader({str(self.path)!r}, {self.message_count} messages{state})"
-
-
-__all__ = ["BagError", "BagMessage", "BagReader", "RawMessage"]

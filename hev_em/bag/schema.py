@@ -28,23 +28,9 @@ from rosbags.typesys import TypesysError, get_types_from_msg
 SCHEMA_ENCODING = "ros2msg"
 DELIMITER = "=" * 80
 # numpy dtypes of the ROS primitive types (CDR scalars and strings); other types are messages.
-DTYPES: dict[str, Any] = {
-    "bool": np.bool_,
-    "byte": np.uint8,
-    "char": np.int8,
-    "float32": np.float32,
-    "float64": np.float64,
-    "int8": np.int8,
-    "uint8": np.uint8,
-    "int16": np.int16,
-    "uint16": np.uint16,
-    "int32": np.int32,
-    "uint32": np.uint32,
-    "int64": np.int64,
-    "uint64": np.uint64,
-    "string": np.str_,
-    "wstring": np.str_,
-}
+_NUMERIC = [f"{sign}int{bits}" for sign in ("", "u") for bits in (8, 16, 32, 64)]
+DTYPES: dict[str, Any] = {name: np.dtype(name).type for name in [*_NUMERIC, "float32", "float64"]}
+DTYPES.update(bool=np.bool_, byte=np.uint8, char=np.int8, string=np.str_, wstring=np.str_)
 PRIMITIVE_TYPES = frozenset(DTYPES)
 _NAME = r"[A-Za-z][A-Za-z0-9_]*"
 _TYPE_NAME_RE = re.compile(rf"^({_NAME})/(?:({_NAME})/)?({_NAME})$")
@@ -99,11 +85,9 @@ def _key(search_path: Sequence[Path] | None) -> SearchKey:
 
 
 def default_search_path() -> list[Path]:
-    """Share-like roots (each holding ``<pkg>/msg/Type.msg``) tried when the ament index fails.
-
-    Order: ``$AMENT_PREFIX_PATH`` prefixes, the active venv and interpreter prefix (the ROS
-    wheels install ``share/<pkg>/msg`` there), and the repo's built ``install/`` tree.
-    """
+    """Share-like roots (``<root>/<pkg>/msg/Type.msg``) tried when the ament index fails:
+    ``$AMENT_PREFIX_PATH``, the venv and interpreter prefix (where the ROS wheels install
+    ``share/<pkg>/msg``), then the repo's ``install/`` tree."""
     prefixes = [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
     prefixes += [os.environ.get("VIRTUAL_ENV", ""), sys.prefix]
     roots = [Path(p) / "share" for p in prefixes if p]
@@ -259,24 +243,3 @@ def clear_caches() -> None:
     for cached in (_find_msg_file_cached, _read_text, _parse, _schema_text_cached):
         cached.cache_clear()
     _type_hash_cached.cache_clear()
-
-
-__all__ = [
-    "DELIMITER",
-    "DTYPES",
-    "PRIMITIVE_TYPES",
-    "SCHEMA_ENCODING",
-    "MsgField",
-    "SchemaError",
-    "clear_caches",
-    "default_search_path",
-    "dependency_names",
-    "find_msg_file",
-    "full_type_name",
-    "msg_text",
-    "parse_fields",
-    "parse_schema_text",
-    "schema_text",
-    "split_type_name",
-    "type_description_hash",
-]

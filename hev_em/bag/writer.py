@@ -1,17 +1,10 @@
 """rosbag2-compatible MCAP writer: profile ``ros2``, ``ros2msg`` schemas, ``cdr`` messages.
 
 Built on ``mcap.writer.Writer`` (``mcap_ros2``'s writer leaves out the channel metadata
-``offered_qos_profiles`` that ``ros2 bag play`` needs); the file placement is in
-:mod:`hev_em.bag.files`. Two ways to end up with a file:
-
-- atomic (default): bytes go to a hidden temporary beside the target, renamed onto it by
-  :meth:`BagWriter.close`; an exception inside ``with BagWriter(...)`` discards it.
-- streaming (``atomic=False``, the logger's crash-recovery mode): bytes go straight to the
-  target and a chunk is flushed to the OS every ``chunk_duration_ns`` of log time (and every
-  ``chunk_max_messages``), so after a SIGKILL the file reads back up to its last whole chunk.
-
-:meth:`BagWriter.open_dir` writes a bag directory: ``<dir>/<dir name>_0.mcap`` and, on close,
-``metadata.yaml`` (rosbag2 version 9, typed as rosbags' ``Metadata``).
+``offered_qos_profiles`` that ``ros2 bag play`` needs). Atomic (default): the bag appears
+whole on close (:mod:`hev_em.bag.files`). Streaming (``atomic=False``, the logger's
+crash-recovery mode): chunks go to the target as they close, so after a SIGKILL the file reads
+back up to its last whole chunk. :meth:`BagWriter.open_dir` writes a bag directory.
 """
 
 from __future__ import annotations
@@ -75,12 +68,11 @@ class _Topic:
 class BagWriter:
     """Writes one rosbag2-compatible MCAP file (or bag directory, see :meth:`open_dir`).
 
-    ``chunk_duration_ns`` / ``chunk_max_messages`` / ``chunk_size_bytes`` bound a chunk by log
-    time, count and uncompressed size; whichever is reached first closes it. In streaming mode a
-    closed chunk is flushed to the OS (``fsync=True`` also forces it to disk), so a killed writer
-    loses at most about ``chunk_duration_ns`` of messages. Dependency lines of a schema read
-    ``MSG: pkg/msg/Type`` (docs/bag_format.md); ``msg_full_names=False`` writes ``MSG: pkg/Type``
-    as rosbag2's C++ writer does. Readers (mcap_ros2, Foxglove, rosbags) take both.
+    A chunk closes at ``chunk_duration_ns`` of log time, ``chunk_max_messages`` or
+    ``chunk_size_bytes``, whichever comes first, and is flushed to the OS (``fsync=True``: to
+    disk), so a killed streaming writer loses at most about ``chunk_duration_ns`` of messages.
+    ``msg_full_names=False`` writes schema lines ``MSG: pkg/Type`` as rosbag2's C++ writer does
+    (docs/bag_format.md); readers take both.
     """
 
     def __init__(
@@ -105,15 +97,16 @@ class BagWriter:
         self._chunk_duration_ns = int(chunk_duration_ns)
         self._chunk_max_messages = int(chunk_max_messages)
         self._lock = threading.RLock()
-        self._closed = False
+        self.closed = False  # after close() or abort()
+        self.message_count = 0  # written so far, all topics
         self._topics: dict[str, _Topic] = {}
         self._schema_ids: dict[str, int] = {}
         self._start_ns: int | None = None
         self._end_ns: int | None = None
-        self._message_count = 0
         self._chunk_first_ns: int | None = None
         self._chunk_messages = 0
         self._target = files.Target(Path(path), _bag_dir, atomic=atomic, overwrite=overwrite)
+        self.path, self.mcap_path = self._target.path, self._target.mcap_path  # dir or .mcap
         self._stream = open(self._target.write_path, "wb")  # noqa: SIM115 - closed in close()
         try:
             self._mcap = Writer(
@@ -137,26 +130,6 @@ class BagWriter:
             raise ValueError(f"not a bag directory name: {path!s}")
         return cls(bag_dir / f"{bag_dir.name}_0.mcap", _bag_dir=bag_dir, **kwargs)
 
-    @property
-    def path(self) -> Path:
-        """Where the bag ends up: the bag directory in directory mode, else the .mcap file."""
-        return self._target.path
-
-    @property
-    def mcap_path(self) -> Path:
-        """The final path of the .mcap file."""
-        return self._target.mcap_path
-
-    @property
-    def closed(self) -> bool:
-        """True after :meth:`close` or :meth:`abort`."""
-        return self._closed
-
-    @property
-    def message_count(self) -> int:
-        """Messages written so far, all topics."""
-        return self._message_count
-
     def counts(self) -> dict[str, int]:
         """Messages written so far per topic."""
         return {name: t.count for name, t in self._topics.items()}
@@ -166,12 +139,10 @@ class BagWriter:
         return {name: t.type_name for name, t in self._topics.items()}
 
     def add_topic(self, topic: str, type_name: str, qos_profiles_yaml: str | None = None) -> int:
-        """Register ``topic`` with message type ``type_name``; returns its MCAP channel id.
+        """Register ``topic`` (once; again with another type is a ValueError); its channel id.
 
-        The type's schema is written once per type. ``qos_profiles_yaml`` is rosbag2's
-        ``offered_qos_profiles`` string (default: one reliable/volatile/keep_last(10) profile,
-        see :func:`hev_em.bag.qos.qos_profiles_yaml`). Registering a topic again with the same
-        type is a no-op; with another type it is a ValueError.
+        ``qos_profiles_yaml`` is rosbag2's ``offered_qos_profiles`` string (default
+        :func:`hev_em.bag.qos.qos_profiles_yaml`); a type's schema is written once.
         """
         type_name = full_type_name(type_name)
         with self._lock:
@@ -193,12 +164,8 @@ class BagWriter:
                 schema_id = self._mcap.register_schema(type_name, SCHEMA_ENCODING, text.encode())
                 self._schema_ids[type_name] = schema_id
             type_hash = type_description_hash(type_name)
-            channel_id = self._mcap.register_channel(
-                topic=topic,
-                message_encoding=MESSAGE_ENCODING,
-                schema_id=schema_id,
-                metadata={"offered_qos_profiles": qos, "topic_type_hash": type_hash},
-            )
+            metadata = {"offered_qos_profiles": qos, "topic_type_hash": type_hash}
+            channel_id = self._mcap.register_channel(topic, MESSAGE_ENCODING, schema_id, metadata)
             self._topics[topic] = _Topic(topic, type_name, channel_id, qos, type_hash)
             return channel_id
 
@@ -225,15 +192,10 @@ class BagWriter:
             self._check_open()
             info = self._topic(topic)
             info.sequence = info.sequence + 1 if sequence is None else int(sequence)
-            self._mcap.add_message(
-                channel_id=info.channel_id,
-                log_time=log_time_ns,
-                data=bytes(serialized_bytes),
-                publish_time=publish_ns,
-                sequence=info.sequence & 0xFFFFFFFF,
-            )
+            data, sequence_u32 = bytes(serialized_bytes), info.sequence & 0xFFFFFFFF
+            self._mcap.add_message(info.channel_id, log_time_ns, data, publish_ns, sequence_u32)
             info.count += 1
-            self._message_count += 1
+            self.message_count += 1
             if self._start_ns is None or log_time_ns < self._start_ns:
                 self._start_ns = log_time_ns
             if self._end_ns is None or log_time_ns > self._end_ns:
@@ -264,10 +226,9 @@ class BagWriter:
     def write_dict(
         self, topic: str, values: Mapping[str, Any], t_ns: int, publish_time_ns: int | None = None
     ) -> None:
-        """Encode ``values`` (field -> value, nested messages as dicts) from the schema; append.
+        """Encode ``values`` (nested messages as dicts) with rosbags, no rclpy; append.
 
-        Pure Python (rosbags' CDR serializer): no rclpy needed. Missing fields take their
-        default (0, "", False, empty); an unknown field name is a ValueError naming it.
+        Missing fields take their default (0, "", False, empty); an unknown one is a ValueError.
         """
         with self._lock:
             type_name = self._topic(topic).type_name
@@ -301,7 +262,7 @@ class BagWriter:
             "storage_identifier": "mcap",
             "duration": {"nanoseconds": duration},
             "starting_time": {"nanoseconds_since_epoch": start},
-            "message_count": self._message_count,
+            "message_count": self.message_count,
             "topics_with_message_count": [
                 {
                     "topic_metadata": {
@@ -323,7 +284,7 @@ class BagWriter:
                     "path": name,
                     "starting_time": {"nanoseconds_since_epoch": start},
                     "duration": {"nanoseconds": duration},
-                    "message_count": self._message_count,
+                    "message_count": self.message_count,
                 }
             ],
             "custom_data": {},
@@ -333,9 +294,9 @@ class BagWriter:
     def close(self) -> None:
         """Finish the file (summary, footer), write metadata.yaml, move into place. Idempotent."""
         with self._lock:
-            if self._closed:
+            if self.closed:
                 return
-            self._closed = True
+            self.closed = True
             try:
                 info = self.bag_metadata()
                 serialized = files.dump_yaml(info)
@@ -355,9 +316,9 @@ class BagWriter:
     def abort(self) -> None:
         """Stop writing. Atomic mode: discard everything. Streaming mode: keep what is flushed."""
         with self._lock:
-            if self._closed:
+            if self.closed:
                 return
-            self._closed = True
+            self.closed = True
             if self._target.atomic:
                 self._discard()
             else:
@@ -372,7 +333,7 @@ class BagWriter:
         self._target.discard()
 
     def _check_open(self) -> None:
-        if self._closed:
+        if self.closed:
             raise ValueError(f"the bag writer for {self.path} is closed")
 
     def __enter__(self) -> BagWriter:
@@ -394,14 +355,3 @@ class BagWriter:
         with contextlib.suppress(Exception):
             if not getattr(self, "_closed", True) and self._target.atomic:
                 self.abort()
-
-
-__all__ = [
-    "COMPRESSIONS",
-    "MESSAGE_ENCODING",
-    "METADATA_FILE",
-    "METADATA_VERSION",
-    "PROFILE",
-    "BagWriter",
-    "library_identifier",
-]
