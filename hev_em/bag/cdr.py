@@ -8,7 +8,6 @@ False, empty sequence, a default nested message), as a default-constructed rclpy
 
 from __future__ import annotations
 
-import functools
 import struct
 from collections.abc import Mapping
 from typing import Any
@@ -16,7 +15,6 @@ from typing import Any
 import numpy as np
 from rosbags.interfaces import Nodetype
 from rosbags.serde import SerdeError
-from rosbags.typesys import Stores, TypesysError, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
 from hev_em.bag.schema import DTYPES
@@ -24,17 +22,6 @@ from hev_em.bag.schema import DTYPES
 
 class EncodeError(ValueError):
     """Values that do not fit the message definition (unknown field, wrong type or range)."""
-
-
-@functools.lru_cache(maxsize=64)
-def typestore(type_name: str, text: str) -> Typestore:
-    """A typestore holding ``type_name`` and its dependencies as ``text`` defines them."""
-    store = get_typestore(Stores.EMPTY)  # builtin_interfaces Time and Duration
-    try:
-        store.register(get_types_from_msg(text, type_name))
-    except TypesysError as exc:
-        raise EncodeError(f"schema of {type_name} cannot be parsed: {exc}") from None
-    return store
 
 
 def encode(store: Typestore, type_name: str, values: Any) -> bytes:

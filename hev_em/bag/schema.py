@@ -12,7 +12,6 @@ parser (``get_types_from_msg``), which resolves bare names into the referencing 
 from __future__ import annotations
 
 import functools
-import json
 import os
 import re
 import sys
@@ -23,7 +22,8 @@ from typing import Any
 
 import numpy as np
 from rosbags.interfaces import Nodetype
-from rosbags.typesys import TypesysError, get_types_from_msg
+from rosbags.typesys import Stores, TypesysError, get_types_from_msg, get_typestore
+from rosbags.typesys.store import Typestore
 
 SCHEMA_ENCODING = "ros2msg"
 DELIMITER = "=" * 80
@@ -216,30 +216,31 @@ def dependency_names(type_name: str, search_path: Sequence[Path] | None = None) 
     return re.findall(r"^MSG: (\S+)$", text, flags=re.MULTILINE)
 
 
-@functools.lru_cache(maxsize=256)
-def _type_hash_cached(type_name: str, search_path: SearchKey) -> str:
+@functools.lru_cache(maxsize=64)
+def typestore(type_name: str, text: str) -> Typestore:
+    """A rosbags typestore holding ``type_name`` and its dependencies as ``text`` defines them."""
+    store = get_typestore(Stores.EMPTY)  # builtin_interfaces Time and Duration
     try:
-        json_file = find_msg_file(type_name, search_path).with_suffix(".json")
-        data = json.loads(json_file.read_text(encoding="utf-8"))
-        for entry in data.get("type_hashes", []):
-            if entry.get("type_name") == type_name:
-                return str(entry.get("hash_string", ""))
-    except (SchemaError, OSError, ValueError, AttributeError):
-        pass
-    return ""
+        store.register(get_types_from_msg(text, type_name))
+    except TypesysError as exc:
+        raise SchemaError(f"cannot parse the definition of {type_name}: {exc}") from None
+    return store
 
 
 def type_description_hash(type_name: str, search_path: Sequence[Path] | None = None) -> str:
-    """The ``RIHS01_...`` type hash rosidl generated for the type, or ``""`` if unavailable.
+    """The ``RIHS01_...`` type hash (REP 2011, as rosidl generates it), ``""`` if not found.
 
-    Read from the ``<Type>.json`` that rosidl installs next to ``<Type>.msg``; rosbag2 stores it
-    as channel metadata ``topic_type_hash`` and in metadata.yaml ``type_description_hash``.
+    rosbags computes it from the definition; rosbag2 stores it as channel metadata
+    ``topic_type_hash`` and in metadata.yaml ``type_description_hash``.
     """
-    return _type_hash_cached(full_type_name(type_name), _key(search_path))
+    name = full_type_name(type_name)
+    try:
+        return typestore(name, schema_text(name, search_path, full_names=True)).hash_rihs01(name)
+    except SchemaError:
+        return ""
 
 
 def clear_caches() -> None:
     """Forget cached files and texts (after .msg files changed, e.g. in tests)."""
     for cached in (_find_msg_file_cached, _read_text, _parse, _schema_text_cached):
         cached.cache_clear()
-    _type_hash_cached.cache_clear()

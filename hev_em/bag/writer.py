@@ -25,7 +25,13 @@ from rosbags.rosbag2.metadata import Metadata, dump_qos_v9
 
 from hev_em.bag import cdr, files
 from hev_em.bag import qos as _qos
-from hev_em.bag.schema import SCHEMA_ENCODING, full_type_name, schema_text, type_description_hash
+from hev_em.bag.schema import (
+    SCHEMA_ENCODING,
+    full_type_name,
+    schema_text,
+    type_description_hash,
+    typestore,
+)
 
 PROFILE = "ros2"
 MESSAGE_ENCODING = "cdr"
@@ -234,7 +240,7 @@ class BagWriter:
             type_name = self._topic(topic).type_name
             text = schema_text(type_name, full_names=self._msg_full_names)
             try:
-                data = cdr.encode(cdr.typestore(type_name, text), type_name, values)
+                data = cdr.encode(typestore(type_name, text), type_name, values)
             except cdr.EncodeError as exc:
                 raise ValueError(f"cannot encode a {type_name} for {topic}: {exc}") from None
             self.write(topic, data, t_ns, publish_time_ns)
