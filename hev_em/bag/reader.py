@@ -22,6 +22,7 @@ import yaml
 import zstandard
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
+from mcap.reader import make_reader
 from mcap.records import Channel, DataEnd, Footer, Header, McapRecord, Message, Schema
 from mcap.stream_reader import CRCValidationError, StreamReader
 from mcap_ros2.decoder import DecoderFactory
@@ -131,7 +132,8 @@ class _McapFile:
         return BagError(f"{self.path}: {problem}")
 
     def _check_footer(self, fh: IO[bytes]) -> bool:
-        """True for a valid footer; a summary that fails its CRC is noted as a problem."""
+        """True for a valid footer. Its summary adds the channels without messages (only the
+        summary holds them); a summary that fails its CRC is noted as a problem."""
         if self.size < len(MAGIC) + _TAIL:
             return False
         end = fh.seek(self.size - _TAIL)
@@ -145,8 +147,17 @@ class _McapFile:
             return False
         fh.seek(footer.summary_start)
         crc = zlib.crc32(tail[:25], zlib.crc32(fh.read(end - footer.summary_start)))
-        if footer.summary_crc not in (0, crc):
+        try:
+            fh.seek(0)
+            summary = make_reader(fh).get_summary() if footer.summary_crc in (0, crc) else None
+        except _DAMAGE:
+            summary = None
+        if summary is None:
             self.problem = "summary section unreadable (corrupt?); read by scanning"
+        else:
+            self.schemas.update(summary.schemas)
+            self.channels.update(summary.channels)
+            self.counts.update(dict.fromkeys(summary.channels, 0))
         return True
 
     def records(self) -> Iterator[McapRecord]:
