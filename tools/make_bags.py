@@ -13,8 +13,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from hev_em.cycles.cycle_bag import write_cycle_bag
 from hev_em.cycles import bundled_cycle_names, load_cycle
+from hev_em.cycles.cycle_bag import write_cycle_bag
 
 BAGS = Path(__file__).resolve().parents[1] / "bags"
 REFERENCE = BAGS / "nedc_closed_loop.mcap"

@@ -378,3 +378,16 @@ def test_msg_full_names_are_the_default(tmp_path: Path) -> None:
     assert "\n" + "=" * 80 + "\nMSG: " in bag.schema_text("hev_em_msgs/msg/EmCommand")
     (record,) = bag.messages()
     assert_matches(record.msg, sample_dict("hev_em_msgs/msg/EmCommand", 3))
+
+
+def test_topic_without_messages_is_listed(tmp_path: Path) -> None:
+    """Its channel is only in the summary (mcap writes no chunk without messages)."""
+    path = tmp_path / "quiet.mcap"
+    with BagWriter(path) as writer:
+        writer.add_topic("/clock", "rosgraph_msgs/msg/Clock")
+        writer.add_topic("/hev/em_command", "hev_em_msgs/msg/EmCommand", qos_profiles_yaml(3))
+        writer.write_dict("/clock", {"clock": {"sec": 1}}, 1)
+    bag = BagReader(path)
+    assert bag.counts() == {"/clock": 1, "/hev/em_command": 0}
+    assert bag.qos_profiles("/hev/em_command") == qos_profiles_yaml(3)
+    assert bag.problems == [] and not bag.truncated
