@@ -368,7 +368,7 @@ def test_to_arrays(tmp_path: Path) -> None:
 
 
 def test_msg_full_names_are_the_default(tmp_path: Path) -> None:
-    """DESIGN.md: a line of 80 '=', then 'MSG: pkg/msg/Type'."""
+    """docs/bag_format.md: a line of 80 '=', then 'MSG: pkg/msg/Type'."""
     path = tmp_path / "full.mcap"
     with BagWriter(path) as writer:
         writer.add_topic("/hev/em_command", "hev_em_msgs/msg/EmCommand")
