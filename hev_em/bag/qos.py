@@ -1,43 +1,42 @@
-"""rosbag2's ``offered_qos_profiles`` text, as ROS 2 Jazzy writes it (bag metadata version 9).
+"""rosbag2's ``offered_qos_profiles`` (what ``ros2 bag play`` offers), as ROS 2 Jazzy writes it.
 
-rosbag2 stores the QoS profiles the publishers of a topic offered, so ``ros2 bag play`` can
-offer the same. Jazzy renders each profile with yaml-cpp as a list of maps with the keys
-history, depth, reliability, durability, deadline, lifespan, liveliness,
-liveliness_lease_duration, avoid_ros_namespace_conventions; policies are the rmw short names
-(``keep_last``, ``reliable``, ``volatile``, ``automatic``, ...; integers before version 9) and
-each duration is a ``sec``/``nsec`` map (``rmw_time_t``). In the MCAP channel metadata the list is
-one YAML string; in metadata.yaml (version 9) it is the YAML list itself.
+Profiles, policy names and version-9 maps are rosbags' (``rosbags.interfaces.Qos``,
+``rosbags.rosbag2.metadata``). Ours is the text: yaml-cpp's block style, as the MCAP channel
+metadata string; metadata.yaml holds the list itself.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from enum import Enum
 from typing import Any
 
-import yaml
+from rosbags.interfaces import (
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
+from rosbags.rosbag2.errors import ReaderError
+from rosbags.rosbag2.metadata import dump_qos_v9, parse_qos
 
-# RMW_DURATION_INFINITE: what DDS reports for "no deadline / lifespan / lease".
-DURATION_INFINITE_NS = 9_223_372_036_854_775_807
+DURATION_INFINITE_NS = 9_223_372_036_854_775_807  # RMW_DURATION_INFINITE
 DURATION_UNSPECIFIED_NS = 0
 
-HISTORY_POLICIES = ("system_default", "keep_last", "keep_all", "unknown")
-RELIABILITY_POLICIES = ("system_default", "reliable", "best_effort", "unknown", "best_available")
-DURABILITY_POLICIES = (
-    "system_default",
-    "transient_local",
-    "volatile",
-    "unknown",
-    "best_available",
-)
-LIVELINESS_POLICIES = (
-    "system_default",
-    "automatic",
-    "manual_by_node",
-    "manual_by_topic",
-    "unknown",
-    "best_available",
-)
+
+def _policy(enum: type[Enum], key: str, value: str) -> Any:
+    member = enum.__members__.get(value.upper()) if value == value.lower() else None
+    if member is None:
+        names = ", ".join(name.lower() for name in enum.__members__)
+        raise ValueError(f"QoS {key} must be one of {names}; got {value!r}")
+    return member
+
+
+def _time(ns: int) -> QosTime:
+    return QosTime(ns // 1_000_000_000, ns % 1_000_000_000)
 
 
 @dataclass(frozen=True)
@@ -55,70 +54,56 @@ class QosProfile:
     avoid_ros_namespace_conventions: bool = False
 
     def __post_init__(self) -> None:
-        for key, value, allowed in (
-            ("history", self.history, HISTORY_POLICIES),
-            ("reliability", self.reliability, RELIABILITY_POLICIES),
-            ("durability", self.durability, DURABILITY_POLICIES),
-            ("liveliness", self.liveliness, LIVELINESS_POLICIES),
-        ):
-            if value not in allowed:
-                raise ValueError(f"QoS {key} must be one of {', '.join(allowed)}; got {value!r}")
+        self.to_qos()  # the policies must be rosbags' (rmw's) names
         if self.depth < 0:
             raise ValueError(f"QoS depth must be >= 0; got {self.depth}")
-        for key, ns in (
-            ("deadline_ns", self.deadline_ns),
-            ("lifespan_ns", self.lifespan_ns),
-            ("liveliness_lease_duration_ns", self.liveliness_lease_duration_ns),
-        ):
-            if not 0 <= ns <= DURATION_INFINITE_NS:
-                raise ValueError(f"QoS {key} must be in 0..{DURATION_INFINITE_NS}; got {ns}")
+        for key in ("deadline_ns", "lifespan_ns", "liveliness_lease_duration_ns"):
+            if not 0 <= getattr(self, key) <= DURATION_INFINITE_NS:
+                raise ValueError(f"QoS {key} must be in 0..{DURATION_INFINITE_NS}")
+
+    def to_qos(self) -> Qos:
+        """The profile as rosbags' ``Qos``."""
+        return Qos(
+            _policy(QosHistory, "history", self.history),
+            self.depth,
+            _policy(QosReliability, "reliability", self.reliability),
+            _policy(QosDurability, "durability", self.durability),
+            _time(self.deadline_ns),
+            _time(self.lifespan_ns),
+            _policy(QosLiveliness, "liveliness", self.liveliness),
+            _time(self.liveliness_lease_duration_ns),
+            self.avoid_ros_namespace_conventions,
+        )
 
     def to_dict(self) -> dict[str, Any]:
-        """The profile as rosbag2's YAML map, keys in rosbag2's order."""
-        return {
-            "history": self.history,
-            "depth": self.depth,
-            "reliability": self.reliability,
-            "durability": self.durability,
-            "deadline": _rmw_time(self.deadline_ns),
-            "lifespan": _rmw_time(self.lifespan_ns),
-            "liveliness": self.liveliness,
-            "liveliness_lease_duration": _rmw_time(self.liveliness_lease_duration_ns),
-            "avoid_ros_namespace_conventions": self.avoid_ros_namespace_conventions,
-        }
+        """The profile as rosbag2's version-9 YAML map, keys in rosbag2's order."""
+        return dict(dump_qos_v9([self.to_qos()])[0])
 
     @classmethod
     def from_rclpy(cls, profile: Any) -> QosProfile:
         """From an ``rclpy.qos.QoSProfile`` (e.g. ``TopicEndpointInfo.qos_profile``)."""
 
-        def policy(value: Any) -> str:
+        def name(key: str) -> str:
+            value = getattr(profile, key)
             return str(getattr(value, "name", value)).lower()
 
-        def ns(duration: Any) -> int:
-            value = int(getattr(duration, "nanoseconds", duration))
-            return min(max(value, 0), DURATION_INFINITE_NS)
+        def ns(key: str) -> int:
+            duration = getattr(profile, key)
+            return min(
+                max(int(getattr(duration, "nanoseconds", duration)), 0), DURATION_INFINITE_NS
+            )
 
         return cls(
-            history=policy(profile.history),
+            history=name("history"),
             depth=int(profile.depth),
-            reliability=policy(profile.reliability),
-            durability=policy(profile.durability),
-            deadline_ns=ns(profile.deadline),
-            lifespan_ns=ns(profile.lifespan),
-            liveliness=policy(profile.liveliness),
-            liveliness_lease_duration_ns=ns(profile.liveliness_lease_duration),
+            reliability=name("reliability"),
+            durability=name("durability"),
+            deadline_ns=ns("deadline"),
+            lifespan_ns=ns("lifespan"),
+            liveliness=name("liveliness"),
+            liveliness_lease_duration_ns=ns("liveliness_lease_duration"),
             avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions),
         )
-
-
-def _rmw_time(ns: int) -> dict[str, int]:
-    return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
-
-
-def _scalar(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    return str(value)
 
 
 def render_qos_profiles(profiles: Iterable[QosProfile | Mapping[str, Any]]) -> str:
@@ -129,61 +114,42 @@ def render_qos_profiles(profiles: Iterable[QosProfile | Mapping[str, Any]]) -> s
     lines: list[str] = []
     for profile in profiles:
         item = profile.to_dict() if isinstance(profile, QosProfile) else dict(profile)
-        first = True
-        for key, value in item.items():
-            lead = "- " if first else "  "
-            first = False
+        for i, (key, value) in enumerate(item.items()):
             if isinstance(value, Mapping):
-                lines.append(f"{lead}{key}:")
-                lines.extend(f"    {k}: {_scalar(v)}" for k, v in value.items())
+                lines.append(f"{'  ' if i else '- '}{key}:")
+                lines.extend(f"    {k}: {v}" for k, v in value.items())
             else:
-                lines.append(f"{lead}{key}: {_scalar(value)}")
+                text = str(value).lower() if isinstance(value, bool) else str(value)
+                lines.append(f"{'  ' if i else '- '}{key}: {text}")
     return "\n".join(lines) if lines else "[]"
 
 
-def qos_profiles_yaml(
-    depth: int = 10,
-    *,
-    reliability: str = "reliable",
-    durability: str = "volatile",
-    history: str = "keep_last",
-    **kwargs: Any,
-) -> str:
-    """One reliable/volatile/keep_last(depth) profile as rosbag2 (Jazzy) writes it.
+def qos_profiles_yaml(depth: int = 10, **kwargs: Any) -> str:
+    """One profile as rosbag2 (Jazzy) writes it: keep_last(depth), reliable, volatile.
 
     Durations default to infinite and liveliness to ``automatic``: what Fast DDS reports for a
     publisher created with a plain ``QoSProfile(depth=...)``, so what ``ros2 bag record`` stores.
-    Extra keyword arguments are :class:`QosProfile` fields.
+    Keyword arguments are :class:`QosProfile` fields.
     """
-    profile = QosProfile(
-        history=history, depth=depth, reliability=reliability, durability=durability, **kwargs
-    )
-    return render_qos_profiles([profile])
+    return render_qos_profiles([QosProfile(depth=depth, **kwargs)])
+
+
+def qos_list(text: str) -> list[Qos]:
+    """rosbags' ``Qos`` of each profile in an ``offered_qos_profiles`` string (``""`` -> ``[]``).
+
+    Raises ValueError if the text is not a YAML list of complete profile maps.
+    """
+    try:
+        return parse_qos(text) if text.strip() else []
+    except ReaderError as exc:
+        raise ValueError(f"offered_qos_profiles is not valid YAML: {exc}") from None
+    except (KeyError, TypeError, AttributeError) as exc:
+        raise ValueError(f"offered_qos_profiles must be a YAML list of QoS maps ({exc})") from None
 
 
 def parse_qos_profiles(text: str) -> list[dict[str, Any]]:
-    """The list of profile maps in an ``offered_qos_profiles`` string (``""`` -> ``[]``).
+    """The profiles of an ``offered_qos_profiles`` string as version-9 maps (``""`` -> ``[]``).
 
-    Raises ValueError if the text is not a YAML list of maps.
+    rosbags reads it, so integer policies of older bags come back as names.
     """
-    if not text.strip():
-        return []
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ValueError(f"offered_qos_profiles is not valid YAML: {exc}") from exc
-    if data is None:
-        return []
-    if not isinstance(data, list) or not all(isinstance(item, dict) for item in data):
-        raise ValueError("offered_qos_profiles must be a YAML list of maps")
-    return data
-
-
-__all__ = [
-    "DURATION_INFINITE_NS",
-    "DURATION_UNSPECIFIED_NS",
-    "QosProfile",
-    "parse_qos_profiles",
-    "qos_profiles_yaml",
-    "render_qos_profiles",
-]
+    return [dict(profile) for profile in dump_qos_v9(qos_list(text))]
