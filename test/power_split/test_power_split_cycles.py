@@ -1,7 +1,6 @@
-"""The S/P-HEV over whole cycles: the planetary set at every step, the offline wall time,
-and the DP as the benchmark of the online law.
+"""The S/P-HEV over whole cycles: the planetary set at every step, the offline wall time.
 
-Balances, energy books and charge sustaining on every car: test/topologies.
+Balances, energy books, charge sustaining and the DP benchmark on every car: test/topologies.
 """
 
 from __future__ import annotations
@@ -12,10 +11,7 @@ import numpy as np
 import pytest
 from topologies.cases import CYCLES, PROFILES, car_demand, car_model, car_run
 
-from hev_em.analysis.lambda_search import LambdaSearch, find_lambda
-from hev_em.dp import DpResult, solve_dp
 from hev_em.model.demand import DemandSeries
-from hev_em.model.params import VehicleParams
 from hev_em.model.power_split import PowerSplitHybrid
 from hev_em.model.topology import Actuators
 from hev_em.sim.plant import Plant, PlantStep
@@ -32,26 +28,8 @@ def sp_model() -> PowerSplitHybrid:
 
 
 @pytest.fixture(scope="module")
-def sp_vehicle(sp_model: PowerSplitHybrid) -> VehicleParams:
-    return sp_model.vehicle
-
-
-@pytest.fixture(scope="module")
 def sp_demands() -> dict[str, DemandSeries]:
     return {c: car_demand("sp_hev", c) for c in CYCLES}
-
-
-@pytest.fixture
-def sim3(
-    cycle: str, sp_model: PowerSplitHybrid, sp_demands: dict[str, DemandSeries]
-) -> LambdaSearch:
-    """Sim3 of this test's cycle (~20-50 s each: one cycle per test keeps within timeouts)."""
-    return find_lambda(sp_model, sp_demands[cycle], sp_model.vehicle.strategy.soe_ref)
-
-
-@pytest.fixture
-def dp(cycle: str, sp_model: PowerSplitHybrid, sp_demands: dict[str, DemandSeries]) -> DpResult:
-    return solve_dp(sp_model, sp_demands[cycle])
 
 
 @pytest.fixture(scope="module", params=["baseline", "ecms", "ecms-pi"])
@@ -113,35 +91,3 @@ def test_offline_wall_time(sp_model: PowerSplitHybrid, sp_demands: dict[str, Dem
     t0 = time.perf_counter()
     simulate(fresh, d, make_strategy(fresh, "ecms-pi"))
     assert time.perf_counter() - t0 < 10.0  # ~1 s here: "a few seconds" with headroom
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("cycle", CYCLES)
-def test_dp_is_the_benchmark_of_the_online_law(
-    cycle: str,
-    sp_model: PowerSplitHybrid,
-    sp_demands: dict[str, DemandSeries],
-    sim3: LambdaSearch,
-    dp: DpResult,
-) -> None:
-    d = sp_demands[cycle]
-    opt, s3 = dp, sim3
-    lam = s3.lambda_gpj
-    soe_ref = sp_model.vehicle.strategy.soe_ref
-    assert opt.soe_end == pytest.approx(soe_ref, abs=1e-4)
-    summ = opt.run.summary()
-    assert summ["fallback_steps"] == 0 and summ["clamped_steps"] == 0
-    # The DP optimises phi; its policy, replayed through the plant, lands between phi's
-    # vertices too and pays the stated hull gap there: physical >= its own value.
-    assert opt.fuel_g >= opt.value_g - 1e-6
-    assert opt.fuel_g <= opt.value_g * 1.005
-    dp_corr = opt.run.fuel_corrected_g(lam)
-    s3_corr = s3.run.fuel_corrected_g(lam)
-    pi = car_run("sp_hev", cycle, "ecms-pi")
-    s4_corr = pi.fuel_corrected_g(pi.lambda_mean_gpj)
-    # The law (exact on phi's vertices) is within 0.5 % of the DP either way, the PI
-    # law within 2 % above it.
-    assert abs(s3_corr / dp_corr - 1.0) <= 0.005
-    assert -0.005 <= s4_corr / dp_corr - 1.0 <= 0.02
-    base = simulate(sp_model, d, make_strategy(sp_model, "baseline")).fuel_g
-    assert dp_corr < 0.85 * base
