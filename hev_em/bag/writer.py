@@ -215,20 +215,6 @@ class BagWriter:
             ):
                 self._flush_locked()
 
-    def write_message(
-        self, topic: str, msg: Any, t_ns: int, publish_time_ns: int | None = None
-    ) -> None:
-        """Serialize a generated rclpy message with ``rclpy.serialization`` and append it."""
-        with self._lock:
-            expected = self._topic(topic).type_name
-        parts = type(msg).__module__.split(".")  # generated classes live in pkg.msg._type
-        msg_type = f"{parts[0]}/{parts[1]}/{type(msg).__name__}" if len(parts) > 1 else "?"
-        if msg_type != expected:
-            raise TypeError(f"topic {topic} carries {expected}, not {msg_type}")
-        from rclpy.serialization import serialize_message  # ROS only when this path is used
-
-        self.write(topic, serialize_message(msg), t_ns, publish_time_ns)
-
     def write_dict(
         self, topic: str, values: Mapping[str, Any], t_ns: int, publish_time_ns: int | None = None
     ) -> None:

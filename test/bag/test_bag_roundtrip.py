@@ -119,10 +119,7 @@ def test_rclpy_serialized_messages_decode_equal(
     with BagWriter(path) as writer:
         writer.add_topic("/t", type_name)
         for k, msg in enumerate(originals):
-            if k % 2:
-                writer.write_message("/t", msg, k * 1000)
-            else:
-                writer.write("/t", serialize_message(msg), k * 1000)
+            writer.write("/t", serialize_message(msg), k * 1000)
     decoded = _mcap_messages(path)
     assert len(decoded) == len(originals)
     for k, ((_topic, t_ns, obj), original) in enumerate(zip(decoded, originals, strict=True)):
@@ -132,13 +129,6 @@ def test_rclpy_serialized_messages_decode_equal(
     # and the raw bytes deserialize with rclpy into the very same messages
     for raw, original in zip(BagReader(path).raw_messages(), originals, strict=True):
         assert deserialize_message(raw.data, cls) == original
-
-
-def test_write_message_checks_the_type(tmp_path: Path, rclpy_msgs: dict[str, Any]) -> None:
-    with BagWriter(tmp_path / "t.mcap") as writer:
-        writer.add_topic("/hev/em_command", "hev_em_msgs/msg/EmCommand")
-        with pytest.raises(TypeError, match="PlantState"):
-            writer.write_message("/hev/em_command", rclpy_msgs["hev_em_msgs/msg/PlantState"](), 0)
 
 
 def test_file_level_conventions(tmp_path: Path) -> None:
