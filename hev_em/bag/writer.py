@@ -2,9 +2,8 @@
 
 Built on ``mcap.writer.Writer`` (``mcap_ros2``'s writer leaves out the channel metadata
 ``offered_qos_profiles`` that ``ros2 bag play`` needs). Atomic (default): the bag appears
-whole on close (:mod:`hev_em.bag.files`). Streaming (``atomic=False``, the logger's
-crash-recovery mode): chunks go to the target as they close, so after a SIGKILL the file reads
-back up to its last whole chunk. :meth:`BagWriter.open_dir` writes a bag directory.
+whole on close. Streaming (``atomic=False``, the logger's crash-recovery mode): chunks go to
+the target as they close, so after a SIGKILL the file reads back up to its last whole chunk.
 """
 
 from __future__ import annotations
@@ -21,28 +20,17 @@ from types import TracebackType
 from typing import Any
 
 from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
-from rosbags.rosbag2.metadata import Metadata, dump_qos_v9
+from rosbags.rosbag2.metadata import Metadata
 
 from hev_em.bag import cdr, files
 from hev_em.bag import qos as _qos
-from hev_em.bag.schema import (
-    SCHEMA_ENCODING,
-    full_type_name,
-    schema_text,
-    type_description_hash,
-    typestore,
-)
+from hev_em.bag.schema import full_type_name, schema_text, type_description_hash, typestore
 
-PROFILE = "ros2"
-MESSAGE_ENCODING = "cdr"
 METADATA_VERSION = 9  # rosbag2 bag metadata version of ROS 2 Jazzy
-ROS_DISTRO = "jazzy"
-METADATA_FILE = files.METADATA_FILE
 COMPRESSIONS = ("zstd", "lz4", "none")
 
 
-def library_identifier() -> str:
-    """The MCAP header's library string: who wrote the file."""
+def _library() -> str:
     try:
         ours = version("hev_em")
     except PackageNotFoundError:  # a checkout that was not installed
@@ -65,7 +53,7 @@ class _Topic:
     name: str
     type_name: str
     channel_id: int
-    qos_yaml: str
+    qos_profiles: list[Any]  # version-9 maps, for metadata.yaml
     type_hash: str
     sequence: int = 0
     count: int = 0
@@ -98,21 +86,18 @@ class BagWriter:
         if chunk_duration_ns <= 0 or chunk_max_messages <= 0 or chunk_size_bytes <= 0:
             raise ValueError("chunk_duration_ns, chunk_max_messages, chunk_size_bytes must be > 0")
         compression_type = _compression_type(compression)
-        self._fsync = fsync
-        self._msg_full_names = msg_full_names
-        self._chunk_duration_ns = int(chunk_duration_ns)
-        self._chunk_max_messages = int(chunk_max_messages)
+        self._fsync, self._msg_full_names = fsync, msg_full_names
+        self._chunk_duration_ns, self._chunk_max_messages = chunk_duration_ns, chunk_max_messages
         self._lock = threading.RLock()
-        self.closed = False  # after close() or abort()
+        self.closed = False  # after close(), or an atomic writer left by an exception
         self.message_count = 0  # written so far, all topics
         self._topics: dict[str, _Topic] = {}
         self._schema_ids: dict[str, int] = {}
-        self._start_ns: int | None = None
-        self._end_ns: int | None = None
+        self._times: tuple[int, int] | None = None  # earliest and latest log time
         self._chunk_first_ns: int | None = None
         self._chunk_messages = 0
         self._target = files.Target(Path(path), _bag_dir, atomic=atomic, overwrite=overwrite)
-        self.path, self.mcap_path = self._target.path, self._target.mcap_path  # dir or .mcap
+        self.path = self._target.path  # the bag directory or the .mcap file
         self._stream = open(self._target.write_path, "wb")  # noqa: SIM115 - closed in close()
         try:
             self._mcap = Writer(
@@ -122,7 +107,7 @@ class BagWriter:
                 enable_crcs=True,
                 enable_data_crcs=True,
             )
-            self._mcap.start(profile=PROFILE, library=library_identifier())
+            self._mcap.start(profile="ros2", library=_library())
             self._stream.flush()
         except BaseException:
             self._discard()
@@ -135,14 +120,6 @@ class BagWriter:
         if not bag_dir.name:
             raise ValueError(f"not a bag directory name: {path!s}")
         return cls(bag_dir / f"{bag_dir.name}_0.mcap", _bag_dir=bag_dir, **kwargs)
-
-    def counts(self) -> dict[str, int]:
-        """Messages written so far per topic."""
-        return {name: t.count for name, t in self._topics.items()}
-
-    def topics(self) -> dict[str, str]:
-        """Registered topics -> message type names."""
-        return {name: t.type_name for name, t in self._topics.items()}
 
     def add_topic(self, topic: str, type_name: str, qos_profiles_yaml: str | None = None) -> int:
         """Register ``topic`` (once; again with another type is a ValueError); its channel id.
@@ -163,16 +140,16 @@ class BagWriter:
             if not topic.startswith("/"):
                 raise ValueError(f"topic names must be absolute (start with '/'): {topic!r}")
             qos = qos_profiles_yaml if qos_profiles_yaml is not None else _qos.qos_profiles_yaml()
-            _qos.qos_list(qos)  # fail now, not in ros2 bag play
+            profiles = _qos.parse_qos_profiles(qos)  # fail now, not in ros2 bag play
             schema_id = self._schema_ids.get(type_name)
             if schema_id is None:
                 text = schema_text(type_name, full_names=self._msg_full_names)
-                schema_id = self._mcap.register_schema(type_name, SCHEMA_ENCODING, text.encode())
+                schema_id = self._mcap.register_schema(type_name, "ros2msg", text.encode())
                 self._schema_ids[type_name] = schema_id
             type_hash = type_description_hash(type_name)
             metadata = {"offered_qos_profiles": qos, "topic_type_hash": type_hash}
-            channel_id = self._mcap.register_channel(topic, MESSAGE_ENCODING, schema_id, metadata)
-            self._topics[topic] = _Topic(topic, type_name, channel_id, qos, type_hash)
+            channel_id = self._mcap.register_channel(topic, "cdr", schema_id, metadata)
+            self._topics[topic] = _Topic(topic, type_name, channel_id, profiles, type_hash)
             return channel_id
 
     def _topic(self, topic: str) -> _Topic:
@@ -202,10 +179,8 @@ class BagWriter:
             self._mcap.add_message(info.channel_id, log_time_ns, data, publish_ns, sequence_u32)
             info.count += 1
             self.message_count += 1
-            if self._start_ns is None or log_time_ns < self._start_ns:
-                self._start_ns = log_time_ns
-            if self._end_ns is None or log_time_ns > self._end_ns:
-                self._end_ns = log_time_ns
+            first, last = self._times or (log_time_ns, log_time_ns)
+            self._times = (min(first, log_time_ns), max(last, log_time_ns))
             if self._chunk_first_ns is None:
                 self._chunk_first_ns = log_time_ns
             self._chunk_messages += 1
@@ -244,15 +219,14 @@ class BagWriter:
             self._check_open()
             self._flush_locked()
 
-    def bag_metadata(self) -> Metadata:
+    def _metadata(self) -> Metadata:
         """rosbag2's ``rosbag2_bagfile_information`` (Jazzy's values) of what was written."""
-        start = self._start_ns or 0
-        duration = (self._end_ns - start) if self._end_ns is not None else 0
+        start, end = self._times or (0, 0)
         name = self._target.mcap_path.name
         return {
             "version": METADATA_VERSION,
             "storage_identifier": "mcap",
-            "duration": {"nanoseconds": duration},
+            "duration": {"nanoseconds": end - start},
             "starting_time": {"nanoseconds_since_epoch": start},
             "message_count": self.message_count,
             "topics_with_message_count": [
@@ -260,8 +234,8 @@ class BagWriter:
                     "topic_metadata": {
                         "name": t.name,
                         "type": t.type_name,
-                        "serialization_format": MESSAGE_ENCODING,
-                        "offered_qos_profiles": dump_qos_v9(_qos.qos_list(t.qos_yaml)),
+                        "serialization_format": "cdr",
+                        "offered_qos_profiles": t.qos_profiles,
                         "type_description_hash": t.type_hash,
                     },
                     "message_count": t.count,
@@ -275,12 +249,12 @@ class BagWriter:
                 {
                     "path": name,
                     "starting_time": {"nanoseconds_since_epoch": start},
-                    "duration": {"nanoseconds": duration},
+                    "duration": {"nanoseconds": end - start},
                     "message_count": self.message_count,
                 }
             ],
             "custom_data": {},
-            "ros_distro": ROS_DISTRO,
+            "ros_distro": "jazzy",
         }
 
     def close(self) -> None:
@@ -290,10 +264,10 @@ class BagWriter:
                 return
             self.closed = True
             try:
-                info = self.bag_metadata()
+                info = self._metadata()
                 serialized = files.dump_yaml(info)
                 self._mcap.add_metadata(
-                    "rosbag2", {"serialized_metadata": serialized, "ROS_DISTRO": ROS_DISTRO}
+                    "rosbag2", {"serialized_metadata": serialized, "ROS_DISTRO": "jazzy"}
                 )
                 self._mcap.finish()
                 self._stream.flush()
@@ -304,20 +278,6 @@ class BagWriter:
             except BaseException:
                 self._discard()
                 raise
-
-    def abort(self) -> None:
-        """Stop writing. Atomic mode: discard everything. Streaming mode: keep what is flushed."""
-        with self._lock:
-            if self.closed:
-                return
-            self.closed = True
-            if self._target.atomic:
-                self._discard()
-            else:
-                with contextlib.suppress(Exception):
-                    self._mcap.flush()
-                with contextlib.suppress(Exception):
-                    self._stream.close()
 
     def _discard(self) -> None:
         with contextlib.suppress(Exception):
@@ -337,13 +297,11 @@ class BagWriter:
         exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
-        if exc_type is not None and self._target.atomic:
-            self.abort()
-        else:
-            self.close()  # streaming: keep what was recorded, finished properly
-
-    def __del__(self) -> None:
-        # An unclosed atomic writer leaves no half-written bag under the final name.
-        with contextlib.suppress(Exception):
-            if not getattr(self, "_closed", True) and self._target.atomic:
-                self.abort()
+        """On an exception an atomic writer leaves nothing; a streaming one finishes the file."""
+        if exc_type is None or not self._target.atomic:
+            self.close()
+            return
+        with self._lock:
+            if not self.closed:
+                self.closed = True
+                self._discard()

@@ -58,7 +58,7 @@ def test_keys_and_values_parse_back() -> None:
     assert profile["durability"] == "transient_local"
     assert profile["deadline"] == {"sec": 1, "nsec": 500_000_000}
     assert profile["avoid_ros_namespace_conventions"] is False
-    assert yaml.safe_load(text) == [QosProfile(**_kwargs(profile)).to_dict()]
+    assert yaml.safe_load(text) == parse_qos_profiles(qos_profiles_yaml(**_kwargs(profile)))
 
 
 def _kwargs(profile: dict[str, Any]) -> dict[str, Any]:

@@ -326,7 +326,7 @@ def test_write_dict_validates_field_names(tmp_path: Path) -> None:
         with pytest.raises(ValueError, match="log_time_ns"):
             writer.write("/hev/em_command", b"", -1)
         writer.write_dict("/hev/em_command", {"step": 3}, 0)  # missing fields take defaults
-        assert writer.counts() == {"/hev/em_command": 1}
+        assert writer.message_count == 1  # the failed writes wrote nothing
     (msg,) = BagReader(tmp_path / "v.mcap").messages()
     assert msg.msg.step == 3 and msg.msg.p_em_w == 0.0 and msg.msg.engine_on is False
 
