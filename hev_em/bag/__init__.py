@@ -5,17 +5,15 @@ channel metadata ``offered_qos_profiles``, and a rosbag2 ``metadata.yaml`` for b
 """
 
 from hev_em.bag.qos import QosProfile, parse_qos_profiles, qos_profiles_yaml, render_qos_profiles
-from hev_em.bag.reader import BagError, BagMessage, BagReader, RawMessage
+from hev_em.bag.reader import BagError, BagReader
 from hev_em.bag.schema import SchemaError, schema_text
 from hev_em.bag.writer import BagWriter
 
 __all__ = [
     "BagError",
-    "BagMessage",
     "BagReader",
     "BagWriter",
     "QosProfile",
-    "RawMessage",
     "SchemaError",
     "parse_qos_profiles",
     "qos_profiles_yaml",

@@ -1,11 +1,9 @@
 """Read rosbag2 MCAP bags (a ``.mcap`` file or a bag directory), including crashed recordings.
 
-Records come from mcap's ``StreamReader(validate_crcs=True)`` (chunk and data-section CRCs),
-messages decode with ``mcap_ros2``'s decoder factory. Opening walks each file once, so every
-problem is a :class:`BagError` naming the file and what is wrong. A file without a valid footer
-(a recorder killed with SIGKILL) is read up to its first cut or damaged record: every complete
-chunk is recovered and ``truncated`` / ``problems`` say so. In a file with a valid footer the
-same stop is corruption. Either way a reader never hands out garbage.
+Records come from mcap's ``StreamReader(validate_crcs=True)``, messages decode with
+``mcap_ros2``'s decoder factory. A file without a valid footer (a recorder killed with SIGKILL)
+is read up to its first cut or damaged record, so every complete chunk is recovered; in a file
+with a valid footer the same stop is corruption, a :class:`BagError` naming file and byte.
 """
 
 from __future__ import annotations
@@ -64,8 +62,7 @@ class _Cut(Exception):
 
 
 class _WholeReads:
-    """Reads that return every byte asked for or raise :class:`_Cut`, so a cut record is
-    noticed before it is parsed and a damaged length is never allocated."""
+    """Every byte asked for or :class:`_Cut`: a damaged length is never allocated."""
 
     def __init__(self, fh: IO[bytes], size: int) -> None:
         self.fh, self.size = fh, size
@@ -90,7 +87,7 @@ class _McapFile:
     """One .mcap file: its header, schemas, channels and counts, from one walk at open."""
 
     def __init__(self, path: Path) -> None:
-        self.path, self.library = path, ""
+        self.path = path
         self.problem: str | None = None
         if not path.exists():
             raise BagError(f"{path}: no such file")
@@ -102,7 +99,7 @@ class _McapFile:
         self.schemas: dict[int, Schema] = {}
         self.channels: dict[int, Channel] = {}
         self.counts: dict[int, int] = {}
-        self.times: list[int] = []  # earliest and latest log time
+        self.times: tuple[int, int] | None = None  # earliest and latest log time
         with self._open() as fh:
             self.truncated = not self._check_footer(fh)
         for record in self.records():
@@ -115,10 +112,8 @@ class _McapFile:
                 if record.channel_id not in self.channels:
                     raise self._error(f"message on unknown channel {record.channel_id}")
                 self.counts[record.channel_id] += 1
-                t = record.log_time
-                self.times = (
-                    [min(self.times[0], t), max(self.times[1], t)] if self.times else [t, t]
-                )
+                first, last = self.times or (record.log_time, record.log_time)
+                self.times = (min(first, record.log_time), max(last, record.log_time))
         if self.truncated and self.problem is None:
             self.problem = "truncated: no valid footer (the writer did not finish the file)"
 
@@ -183,7 +178,6 @@ class _McapFile:
                 raise self._error(
                     f"not a ROS 2 bag: MCAP profile is {header.profile!r}, not 'ros2'"
                 )
-            self.library = header.library
             try:
                 for record in records:
                     if isinstance(record, (DataEnd, Footer)):
@@ -260,14 +254,12 @@ class BagReader:
                 self._schema_text.setdefault(schema.name, schema.data.decode("utf-8", "replace"))
                 count = self._counts.get(channel.topic, 0) + mf.counts[channel.id]
                 self._counts[channel.topic] = count
-        self.message_count = self.recovered_message_count = sum(self._counts.values())
+        self.message_count = sum(self._counts.values())  # all recoverable messages
         self.truncated = any(mf.truncated for mf in self._files)
         self.problems = [f"{mf.path}: {mf.problem}" for mf in self._files if mf.problem]
-        times = [t for mf in self._files for t in mf.times]
+        times = [t for mf in self._files for t in mf.times or ()]
         self.start_time_ns = min(times) if times else None
         self.end_time_ns = max(times) if times else None
-        self.duration_ns = max(times) - min(times) if times else 0
-        self.library = self._files[0].library
 
     def _check_channel(self, mf: _McapFile, channel: Channel) -> Schema:
         """The channel's schema, if it is ros2msg, parses, is complete and keeps the topic type."""
@@ -347,9 +339,7 @@ class BagReader:
         for mf in self._files:
             for record in mf.records():  # a truncated file stops where the walk at open did
                 if isinstance(record, Message):
-                    channel = mf.channels.get(record.channel_id)
-                    if channel is None:
-                        raise BagError(f"{mf.path}: message on unknown channel {record.channel_id}")
+                    channel = mf.channels[record.channel_id]  # checked by the walk at open
                     if chosen is None or channel.topic in chosen:
                         yield mf, channel, record
 
@@ -417,13 +407,3 @@ class BagReader:
                 out[name] = np.empty(len(values), dtype=object)
                 out[name][:] = values
         return out
-
-    def __enter__(self) -> BagReader:  # files are opened per operation: nothing to close
-        return self
-
-    def __exit__(self, *exc_info: object) -> None:
-        return None
-
-    def __repr__(self) -> str:
-        state = ", truncated" if self.truncated else ""
-        return f"BagReader({str(self.path)!r}, {self.message_count} messages{state})"

@@ -1,12 +1,8 @@
-"""ROS 2 ``ros2msg`` schema text for MCAP, built from the installed ``.msg`` files.
+"""ROS 2 ``ros2msg`` schema text for MCAP, built from the installed ``.msg`` files, no rclpy.
 
-rosbag2 stores, per message type, the type's own ``.msg`` text followed by every (transitive)
-dependency, each after a line of 80 ``=`` and a line ``MSG: <name>``. This module builds that
-text the way rosbag2's ``LocalMessageDefinitionSource`` does, without rclpy (the writer runs
-offline): dependencies of one definition sorted as the ``.msg`` spells them (``pkg/Type``),
-depth first, each type once, a ``\\n`` before each delimiter. ``full_names=True`` writes
-``MSG: pkg/msg/Type`` (see docs/bag_format.md). Definitions are parsed by rosbags' ``.msg``
-parser (``get_types_from_msg``), which resolves bare names into the referencing package.
+The layout is rosbag2's ``LocalMessageDefinitionSource`` (docs/bag_format.md): the type's
+``.msg`` text, then each transitive dependency once, depth first, sorted as the ``.msg`` spells
+it. Definitions are parsed by rosbags (``get_types_from_msg``).
 """
 
 from __future__ import annotations
@@ -25,7 +21,6 @@ from rosbags.interfaces import Nodetype
 from rosbags.typesys import Stores, TypesysError, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
-SCHEMA_ENCODING = "ros2msg"
 DELIMITER = "=" * 80
 # numpy dtypes of the ROS primitive types (CDR scalars and strings); other types are messages.
 _NUMERIC = [f"{sign}int{bits}" for sign in ("", "u") for bits in (8, 16, 32, 64)]
@@ -208,12 +203,6 @@ def _schema_text_cached(type_name: str, search_path: SearchKey, full_names: bool
         return "".join(parts)
 
     return append(type_name, 0)
-
-
-def dependency_names(type_name: str, search_path: Sequence[Path] | None = None) -> list[str]:
-    """Full names of all transitive dependencies, in the order the schema text lists them."""
-    text = schema_text(type_name, search_path, full_names=True)
-    return re.findall(r"^MSG: (\S+)$", text, flags=re.MULTILINE)
 
 
 @functools.lru_cache(maxsize=64)

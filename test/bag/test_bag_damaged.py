@@ -132,7 +132,7 @@ def test_truncated_streaming_file_recovers_every_complete_chunk(tmp_path: Path) 
     writer.close()
     bag = BagReader(copy)
     assert bag.truncated
-    assert bag.recovered_message_count == 1000  # ten whole chunks of 100
+    assert bag.message_count == 1000  # ten whole chunks of 100
     assert [m.msg.clock.sec for m in bag.messages()] == list(range(1000))
 
 

@@ -54,7 +54,6 @@ def test_counts_times_and_raw_bytes(tmp_path: Path) -> None:
     assert bag.counts() == expected
     assert bag.start_time_ns == 1_000_000_000
     assert bag.end_time_ns == 1_000_000_000 + 99 * 1_000_000
-    assert bag.duration_ns == 99 * 1_000_000
     raw = list(bag.raw_messages(["/clock"]))
     assert len(raw) == 100
     assert all(r.topic == "/clock" and r.data[:4] == b"\x00\x01\x00\x00" for r in raw)

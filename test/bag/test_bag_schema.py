@@ -13,7 +13,6 @@ from hev_em.bag import schema
 from hev_em.bag.schema import (
     DELIMITER,
     SchemaError,
-    dependency_names,
     find_msg_file,
     msg_text,
     parse_fields,
@@ -112,11 +111,6 @@ def test_dependencies_sorted_depth_first_each_once(tmp_path: Path) -> None:
         "MSG: demo_msgs/Alpha",
         "MSG: demo_msgs/Leaf",
         "MSG: demo_msgs/Zed",
-    ]
-    assert dependency_names("demo_msgs/Top", search_path=[tmp_path]) == [
-        "demo_msgs/msg/Alpha",
-        "demo_msgs/msg/Leaf",
-        "demo_msgs/msg/Zed",
     ]
     fields = {f.name: f for f in parse_fields("demo_msgs/Top", search_path=[tmp_path])}
     assert list(fields) == ["z", "alphas", "fixed", "short_text", "bounded"]
