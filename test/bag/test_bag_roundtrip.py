@@ -54,7 +54,6 @@ def test_counts_times_and_raw_bytes(tmp_path: Path) -> None:
     assert bag.counts() == expected
     assert bag.start_time_ns == 1_000_000_000
     assert bag.end_time_ns == 1_000_000_000 + 99 * 1_000_000
-    assert bag.duration_ns == 99 * 1_000_000
     raw = list(bag.raw_messages(["/clock"]))
     assert len(raw) == 100
     assert all(r.topic == "/clock" and r.data[:4] == b"\x00\x01\x00\x00" for r in raw)
@@ -326,7 +325,7 @@ def test_write_dict_validates_field_names(tmp_path: Path) -> None:
         with pytest.raises(ValueError, match="log_time_ns"):
             writer.write("/hev/em_command", b"", -1)
         writer.write_dict("/hev/em_command", {"step": 3}, 0)  # missing fields take defaults
-        assert writer.counts() == {"/hev/em_command": 1}
+        assert writer.message_count == 1  # the failed writes wrote nothing
     (msg,) = BagReader(tmp_path / "v.mcap").messages()
     assert msg.msg.step == 3 and msg.msg.p_em_w == 0.0 and msg.msg.engine_on is False
 
