@@ -41,7 +41,10 @@ def test_engine_on_branch_is_the_grid_minimum(
     h = (hi - lo) / (GRID_POINTS - 1)
     if hi > lo:  # phi is convex and nondecreasing: what the exact law and the DP rely on
         slope = np.diff(phi) / h
-        assert np.all(slope >= -1e-9) and np.all(np.diff(slope) >= -1e-6 * max(1.0, slope.max()))
+        # phi's rounding (a few ulps) divided by the spacing: large on a near-point interval
+        noise = 8.0 * np.finfo(np.float64).eps * float(np.max(np.abs(phi))) / h
+        assert np.all(slope >= -1e-9 - noise)
+        assert np.all(np.diff(slope) >= -1e-6 * max(1.0, float(slope.max())) - 2.0 * noise)
     # The exact optimum is never worse than any grid point ...
     assert dec.cost_gps <= costs.min() + tol
     # ... and the grid misses it by no more than one spacing times the steepest slope.
