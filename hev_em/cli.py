@@ -271,10 +271,15 @@ def cmd_fuelmap(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from hev_em.analysis.compare import compare_bag
+    from hev_em.analysis.compare import CompareError, compare_bag
 
     out = _out_dir(args)
-    obj, text = compare_bag(Path(args.bag), vehicle_path=args.vehicle, out_dir=out)
+    try:
+        obj, text = compare_bag(Path(args.bag), vehicle_path=args.vehicle, out_dir=out)
+    except CompareError as exc:  # a vehicle the recording refutes, or no DP answer for it
+        raise CliError(str(exc)) from None
+    if obj["vehicle_note"]:
+        print(f"hev-em: note: {obj['vehicle_note']}", file=sys.stderr)
     if obj["truncated"]:
         print(
             f"hev-em: warning: {args.bag} is truncated; compared the {obj['steps']} steps "

@@ -1,10 +1,10 @@
 """ROS 2 executable bringup: the whole hev_em graph in one process.
 
-plant_sim_node and em_node (and mcap_logger_node with --record) are composed in one
-executor and run one closed loop over a drive cycle; the process exits when the cycle ends
-and prints the plant's summary (fuel, final SOE, fallbacks). A SingleThreadedExecutor is
-the default: the lockstep loop is sequential anyway, and one thread avoids the hand-over
-cost a MultiThreadedExecutor pays per callback.
+plant_sim_node and em_node (and mcap_logger_node with --record, given the plant's vehicle
+file to record) are composed in one executor and run one closed loop over a drive cycle;
+the process exits when the cycle ends and prints the plant's summary (fuel, final SOE,
+fallbacks). A SingleThreadedExecutor is the default: the lockstep loop is sequential anyway,
+and one thread avoids the hand-over cost a MultiThreadedExecutor pays per callback.
 """
 
 from __future__ import annotations
@@ -94,6 +94,7 @@ def run_closed_loop(
     import rclpy.executors
     from rclpy.parameter import Parameter
 
+    from hev_em.model.params import default_vehicle_path
     from hev_em.nodes.em_node import EmNode
     from hev_em_sim.plant_sim_node import PlantSimNode
 
@@ -127,6 +128,7 @@ def run_closed_loop(
                 parameter_overrides=[
                     Parameter("path", value=record),
                     Parameter("overwrite", value=True),
+                    Parameter("vehicle", value=vehicle or str(default_vehicle_path())),
                 ],
             )
             nodes.append(logger)

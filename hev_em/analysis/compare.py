@@ -2,8 +2,10 @@
 
 Everything comes from the recording: the demand stream (/hev/drive_demand)
 is turned back into the DemandSeries the DP needs, the fuel and SOE come
-from /hev/plant_state, lambda from /hev/em_command. Only the vehicle file
-is needed besides, for the model the DP optimises.
+from /hev/plant_state, lambda from /hev/em_command, and the vehicle the DP
+optimises from the recording's metadata (hev_em.model.identity). A --vehicle
+must be that vehicle; a recording without one (made before recordings carried
+it) takes --vehicle or the bundled P-HEV, with a note.
 """
 
 from __future__ import annotations
@@ -15,9 +17,11 @@ import numpy as np
 
 from hev_em.bag import BagError, BagReader
 from hev_em.messages import fields, topics
+from hev_em.model import identity
 from hev_em.model.demand import DemandSeries
 from hev_em.model.factory import make_topology
-from hev_em.model.params import default_vehicle_path, load_vehicle
+from hev_em.model.identity import VehicleIdentity
+from hev_em.model.params import VehicleParams, default_vehicle_path, load_vehicle
 from hev_em.model.topology import Topology
 from hev_em.sim.run import Run
 
@@ -32,6 +36,49 @@ _DEMAND_FIELDS = fields.DEMAND.names
 _PLANT_FIELDS = tuple(
     n for n in fields.PLANT.names if n not in fields.PLANT.names_of(fields.STR) + ("distance_m",)
 )
+
+
+class CompareError(ValueError):
+    """The recording and the vehicle do not go together, or DP has no answer for them."""
+
+
+def recorded_vehicle(reader: BagReader) -> tuple[VehicleParams, VehicleIdentity] | None:
+    """The vehicle a recording carries in its metadata, or None for one that carries none."""
+    data = reader.mcap_metadata().get(identity.METADATA_NAME)
+    return None if data is None else identity.from_metadata(data, str(reader.path))
+
+
+def choose_vehicle(
+    reader: BagReader, vehicle_path: str | None
+) -> tuple[VehicleParams, str, str | None]:
+    """The vehicle to compare with, where it came from ("recording", "--vehicle" or
+    "default") and a note for the user when the recording could not confirm it.
+
+    A --vehicle that is not the recorded one (another hash) is a CompareError naming both.
+    """
+    bag = reader.path
+    recorded = recorded_vehicle(reader)
+    given = load_vehicle(vehicle_path) if vehicle_path else None
+    if recorded is not None:
+        vehicle, rec = recorded
+        if given is not None:
+            mine = VehicleIdentity.of(given)
+            if mine.sha256 != rec.sha256:
+                raise CompareError(
+                    f"{bag}: recorded with vehicle {rec.label()}, not --vehicle {mine.label()} "
+                    f"from {vehicle_path}; leave out --vehicle to use the recorded one"
+                )
+        return vehicle, "recording", None
+    if given is not None:
+        note = f"{bag} does not say which vehicle made it; using --vehicle {vehicle_path}"
+        return given, "--vehicle", note
+    path = default_vehicle_path()
+    vehicle = load_vehicle(path)
+    note = (
+        f"{bag} does not say which vehicle made it; using the bundled {vehicle.name} "
+        f"({path.name}); pass --vehicle for another"
+    )
+    return vehicle, "default", note
 
 
 def _last_per_step(arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -90,6 +137,7 @@ def run_from_bag(
         idx = c["step"].astype(np.int64)
         ok = idx < demand.n_steps
         lam[idx[ok]] = c["lambda_gpj"][ok]
+    del p["log_time_ns"]  # to_arrays adds it; the field table has no such field
     f = {fields.PLANT.core_name(k): v.astype(np.float64) for k, v in p.items()}
     signals = {
         "step": f["step"],
@@ -121,7 +169,7 @@ def compare_bag(
 ) -> tuple[dict[str, Any], str]:
     """The run's fuel, its SOE-corrected fuel, DP on the recorded demand and the gap; with
     out_dir also the recorded run's timeseries.csv, DP's and a Fig.-5 plot of both."""
-    from hev_em.dp import solve_dp
+    from hev_em.dp import DpInfeasibleError, solve_dp
 
     reader = BagReader(bag)
     if reader.truncated and reader.message_count == 0:
@@ -129,7 +177,8 @@ def compare_bag(
     for topic in (DEMAND, PLANT, BATTERY):
         if topic not in reader.topics():
             raise BagError(f"{bag}: no {topic} topic; is this a closed-loop recording?")
-    vehicle = load_vehicle(vehicle_path if vehicle_path else default_vehicle_path())
+    vehicle, vehicle_from, note = choose_vehicle(reader, vehicle_path)
+    ident = VehicleIdentity.of(vehicle)
     model = make_topology(vehicle)
     demand = demand_from_bag(reader, bag.stem)
     plant = _last_per_step(
@@ -150,10 +199,20 @@ def compare_bag(
         lam_mean = float(np.mean(lam[np.isfinite(lam)])) if lam.size else 0.0
     corrected = fuel - lam_mean * (e_end - e_s0)
     soe0 = e_s0 / model.battery.e_cap_j
-    dp = solve_dp(model, demand, soe_res, soe0=soe0, soe_ref=soe0, progress=False)
+    try:
+        dp = solve_dp(model, demand, soe_res, soe0=soe0, soe_ref=soe0, progress=False)
+    except DpInfeasibleError as exc:
+        hint = "" if vehicle_from == "recording" else " (not the recorded vehicle? see --vehicle)"
+        raise CompareError(
+            f"{bag}: no DP answer with vehicle {ident.label()}{hint}: {exc}"
+        ) from None
     gap = 100.0 * (corrected / dp.fuel_g - 1.0)
     obj: dict[str, Any] = {
         "bag": str(bag),
+        "vehicle": vehicle.name,
+        "vehicle_sha256": ident.sha256,
+        "vehicle_from": vehicle_from,
+        "vehicle_note": note,
         "steps": demand.n_steps,
         "distance_m": demand.distance_m,
         "fuel_g": fuel,

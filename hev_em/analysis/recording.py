@@ -3,7 +3,8 @@
 So a run made without ROS (`hev-em simulate --record`) can be compared, replayed and opened
 in Foxglove exactly like one recorded by mcap_logger_node: the closed-loop topics of
 hev_em.messages.topics, filled through the field tables of hev_em.messages.fields (the ones
-the nodes use), stamped with simulation time.
+the nodes use), stamped with simulation time, and carrying the vehicle in its metadata
+(hev_em.model.identity), as the logger's recordings do.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from pathlib import Path
 from hev_em.bag import BagWriter, qos_profiles_yaml
 from hev_em.messages import fields, topics
 from hev_em.messages.fields import COMMAND, DEMAND, PLANT, STORAGE, Storage
+from hev_em.model import identity
 from hev_em.model.demand import DemandSeries
 from hev_em.model.topology import PowerFlow, Topology
 from hev_em.sim.plant import PlantStep
@@ -25,10 +27,14 @@ def _ns(t_s: float) -> int:
     return round(t_s * 1e9)
 
 
-def record_run(path: Path, run: Run, demand: DemandSeries, model: Topology) -> Path:
-    """Write `run` (over `demand`) to an MCAP file at `path`, atomically."""
+def record_run(
+    path: Path, run: Run, demand: DemandSeries, model: Topology, vehicle_source: str = ""
+) -> Path:
+    """Write `run` (over `demand`) to an MCAP file at `path`, atomically, with the model's
+    vehicle as metadata (`vehicle_source`: the file it came from, if known)."""
     bat = model.battery
     with BagWriter(path, overwrite=True) as w:
+        w.add_metadata(identity.METADATA_NAME, identity.to_metadata(model.vehicle, vehicle_source))
         for name in topics.CLOSED_LOOP:
             t = topics.GRAPH[name]
             q = t.qos

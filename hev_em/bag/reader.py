@@ -23,7 +23,7 @@ import zstandard
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
-from mcap.records import Channel, DataEnd, Footer, Header, McapRecord, Message, Schema
+from mcap.records import Channel, DataEnd, Footer, Header, McapRecord, Message, Metadata, Schema
 from mcap.stream_reader import CRCValidationError, StreamReader
 from mcap_ros2.decoder import DecoderFactory
 
@@ -416,6 +416,17 @@ class BagReader:
             else:
                 out[name] = np.empty(len(values), dtype=object)
                 out[name][:] = values
+        return out
+
+    def mcap_metadata(self) -> dict[str, dict[str, str]]:
+        """The MCAP metadata records by name (the first of each name, files in order), read
+        with mcap's reader as the messages are, so a crashed bag keeps those it holds.
+        (The attribute ``metadata`` is metadata.yaml's rosbag2_bagfile_information.)"""
+        out: dict[str, dict[str, str]] = {}
+        for mf in self._files:
+            for record in mf.records():
+                if isinstance(record, Metadata):
+                    out.setdefault(record.name, dict(record.metadata))
         return out
 
     def __enter__(self) -> BagReader:  # files are opened per operation: nothing to close

@@ -111,6 +111,7 @@ class BagWriter:
         self._end_ns: int | None = None
         self._chunk_first_ns: int | None = None
         self._chunk_messages = 0
+        self._custom_data: dict[str, str] = {}  # metadata.yaml's custom_data, from add_metadata
         self._target = files.Target(Path(path), _bag_dir, atomic=atomic, overwrite=overwrite)
         self.path, self.mcap_path = self._target.path, self._target.mcap_path  # dir or .mcap
         self._stream = open(self._target.write_path, "wb")  # noqa: SIM115 - closed in close()
@@ -279,7 +280,7 @@ class BagWriter:
                     "message_count": self.message_count,
                 }
             ],
-            "custom_data": {},
+            "custom_data": dict(self._custom_data),
             "ros_distro": ROS_DISTRO,
         }
 
@@ -341,6 +342,15 @@ class BagWriter:
             self.abort()
         else:
             self.close()  # streaming: keep what was recorded, finished properly
+
+    def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
+        """Write an MCAP metadata record now (so a crashed streaming bag keeps it); its keys
+        also go to rosbag2's custom_data as ``name.key`` (flat strings, as rosbag2 has it)."""
+        with self._lock:
+            self._check_open()
+            self._mcap.add_metadata(name, {str(k): str(v) for k, v in data.items()})
+            self._custom_data.update({f"{name}.{k}": str(v) for k, v in data.items()})
+            self._stream.flush()
 
     def __del__(self) -> None:
         # An unclosed atomic writer leaves no half-written bag under the final name.

@@ -9,6 +9,9 @@ topics without a simulation stamp (/diagnostics) get the latest simulation time 
 is the sender's source timestamp.
 
 The bag is closed (summary, metadata.yaml) on SIGINT/SIGTERM or when the node is destroyed.
+With ``vehicle`` set (bringup sets the plant's), the bag carries that vehicle from its start
+as the MCAP metadata record ``hev_em.vehicle`` (hev_em.model.identity), so `hev-em compare`
+needs nothing but the bag.
 """
 
 from __future__ import annotations
@@ -24,6 +27,8 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
 from hev_em.bag import BagWriter, QosProfile, render_qos_profiles
+from hev_em.model import identity
+from hev_em.model.params import ConfigError, VehicleParams, load_vehicle
 from hev_em.nodes import topics
 from hev_em.nodes.node_params import NodeConfigError, declare_params, node_main
 from hev_em.nodes.param_table import Param, ParamTable
@@ -45,6 +50,13 @@ PARAMS = ParamTable(
             "output: a .mcap file, or a rosbag2 bag directory (with metadata.yaml)",
             required=True,
         ),
+        Param(
+            "vehicle",
+            str,
+            "",
+            "vehicle YAML of the recorded plant, written to the bag's metadata (hev_em.vehicle)"
+            " for hev-em compare; '' = record no vehicle (the logger cannot tell which it is)",
+        ),
         Param("topics", list, list(topics.GRAPH), "topics to record (of the hev_em graph)"),
         Param("overwrite", bool, False, "replace an existing bag"),
         Param("compression", str, "zstd", "chunk compression", choices=("zstd", "lz4", "none")),
@@ -65,6 +77,16 @@ PARAMS = ParamTable(
     ),
 )
 __doc__ = PARAMS.docstring(__doc__)
+
+
+def _vehicle(path: str) -> VehicleParams | None:
+    """The `vehicle` parameter's file, validated; None for ''."""
+    if not path:
+        return None
+    try:
+        return load_vehicle(path)
+    except ConfigError as exc:
+        raise NodeConfigError(f"parameter 'vehicle': {exc}") from None
 
 
 def stamp_ns(cdr: bytes) -> int | None:
@@ -95,6 +117,7 @@ class McapLoggerNode(Node):
         overwrite, compression = params["overwrite"], params["compression"]
         streaming = params["streaming"]
         self.time_source = params["time_source"]
+        vehicle = _vehicle(params["vehicle"])  # before the bag exists: a bad file writes none
         target = Path(path)
         kwargs_w = {"overwrite": overwrite, "compression": compression, "atomic": not streaming}
         try:
@@ -107,6 +130,9 @@ class McapLoggerNode(Node):
         self.counts: dict[str, int] = {t: 0 for t in wanted}
         self._sim_ns = 0
         try:  # a Ctrl-C from here on must still leave a finished bag
+            if vehicle is not None:  # first, so a crashed recording keeps it
+                data = identity.to_metadata(vehicle, params["vehicle"])
+                self.writer.add_metadata(identity.METADATA_NAME, data)
             for topic in wanted:
                 t = topics.GRAPH[topic]
                 cb = self._callback(topic, t.type, topics.qos_profile(t.qos), t.sim_stamped)
@@ -116,7 +142,8 @@ class McapLoggerNode(Node):
             # timer makes the wait return, and the shutdown be seen, within _WAKE_S.
             steady = Clock(clock_type=ClockType.STEADY_TIME)
             self.create_timer(_WAKE_S, lambda: None, clock=steady)
-            self.get_logger().info(f"recording {len(wanted)} topics to {self.writer.path}")
+            on = f" of {vehicle.name}" if vehicle is not None else " (no vehicle given)"
+            self.get_logger().info(f"recording {len(wanted)} topics{on} to {self.writer.path}")
         except BaseException:
             self.writer.close()
             raise

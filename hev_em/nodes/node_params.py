@@ -19,7 +19,7 @@ from rclpy.node import Node
 
 from hev_em.model.factory import make_topology
 from hev_em.model.params import ConfigError, default_vehicle_path, load_vehicle
-from hev_em.nodes.param_table import Param, ParamTable, parser
+from hev_em.nodes.param_table import VEHICLE, Param, ParamTable, parser
 
 #: Exit code of a node that refused to start because of its parameters.
 EXIT_CONFIG = 2
@@ -96,11 +96,11 @@ class Declared:
 
 
 def declare_params(node: Node, table: ParamTable) -> Declared:
-    """Declare every parameter of `table` in order and check it. The `vehicle` parameter,
-    if the table has one, comes first and is loaded: defaults taken from the vehicle
-    (FromVehicle) are its values."""
+    """Declare every parameter of `table` in order and check it. The shared `vehicle`
+    parameter (param_table.VEHICLE), if the table has it, comes first and is loaded: defaults
+    taken from the vehicle (FromVehicle) are its values."""
     out = Declared()
-    if "vehicle" in table.names:
+    if "vehicle" in table.names and table["vehicle"] == VEHICLE:
         path = out.values["vehicle"] = declare(node, table["vehicle"], "")
         out.vehicle, out.model = _load_vehicle(path)
     for p in table.params:
