@@ -201,10 +201,10 @@ def compare_bag(
     soe0 = e_s0 / model.battery.e_cap_j
     try:
         dp = solve_dp(model, demand, soe_res, soe0=soe0, soe_ref=soe0, progress=False)
-    except DpInfeasibleError as exc:
-        hint = "" if vehicle_from == "recording" else " (not the recorded vehicle? see --vehicle)"
+    except DpInfeasibleError as exc:  # with a note: most likely not the recorded vehicle
+        where = f"; {note}" if note else ""
         raise CompareError(
-            f"{bag}: no DP answer with vehicle {ident.label()}{hint}: {exc}"
+            f"{bag}: no DP answer with vehicle {ident.label()}: {exc}{where}"
         ) from None
     gap = 100.0 * (corrected / dp.fuel_g - 1.0)
     obj: dict[str, Any] = {

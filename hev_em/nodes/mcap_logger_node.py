@@ -89,6 +89,15 @@ def _vehicle(path: str) -> VehicleParams | None:
         raise NodeConfigError(f"parameter 'vehicle': {exc}") from None
 
 
+def _shown_path(path: str) -> str:
+    """A file's path for the record: relative to the working directory when inside it (a
+    bundled bag should not name the machine it was made on)."""
+    try:
+        return str(Path(path).resolve().relative_to(Path.cwd()))
+    except ValueError:
+        return path
+
+
 def stamp_ns(cdr: bytes) -> int | None:
     """The leading time stamp of a serialized message (Header.stamp or Time), in ns.
 
@@ -131,7 +140,7 @@ class McapLoggerNode(Node):
         self._sim_ns = 0
         try:  # a Ctrl-C from here on must still leave a finished bag
             if vehicle is not None:  # first, so a crashed recording keeps it
-                data = identity.to_metadata(vehicle, params["vehicle"])
+                data = identity.to_metadata(vehicle, _shown_path(params["vehicle"]))
                 self.writer.add_metadata(identity.METADATA_NAME, data)
             for topic in wanted:
                 t = topics.GRAPH[topic]

@@ -37,6 +37,11 @@ def test_bringup_records_every_step_in_sim_time(
     # Log time = simulation time: the end of each step for PlantState.
     assert [m.log_time_ns for m in states] == [(k + 1) * 1_000_000_000 for k in range(n)]
     assert "transient_local" in reader.qos_profiles(topics.PLANT_STATE)
+    # The plant's vehicle (bringup's default: the bundled P-HEV) travels with the bag.
+    vehicle = reader.mcap_metadata()["hev_em.vehicle"]
+    assert vehicle["name"] == "p_hev_midsize"
+    assert reader.metadata is not None  # metadata.yaml, with the same in custom_data
+    assert reader.metadata["custom_data"]["hev_em.vehicle.sha256"] == vehicle["sha256"]
 
 
 def test_logger_process_closes_the_bag_on_sigint(
