@@ -96,6 +96,7 @@ class BagWriter:
         self._times: tuple[int, int] | None = None  # earliest and latest log time
         self._chunk_first_ns: int | None = None
         self._chunk_messages = 0
+        self._custom_data: dict[str, str] = {}  # metadata.yaml's custom_data, from add_metadata
         self._target = files.Target(Path(path), _bag_dir, atomic=atomic, overwrite=overwrite)
         self.path = self._target.path  # the bag directory or the .mcap file
         self._stream = open(self._target.write_path, "wb")  # noqa: SIM115 - closed in close()
@@ -253,7 +254,7 @@ class BagWriter:
                     "message_count": self.message_count,
                 }
             ],
-            "custom_data": {},
+            "custom_data": dict(self._custom_data),
             "ros_distro": "jazzy",
         }
 
@@ -305,3 +306,12 @@ class BagWriter:
             if not self.closed:
                 self.closed = True
                 self._discard()
+
+    def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
+        """Write an MCAP metadata record now (so a crashed streaming bag keeps it); its keys
+        also go to rosbag2's custom_data as ``name.key`` (flat strings, as rosbag2 has it)."""
+        with self._lock:
+            self._check_open()
+            self._mcap.add_metadata(name, {str(k): str(v) for k, v in data.items()})
+            self._custom_data.update({f"{name}.{k}": str(v) for k, v in data.items()})
+            self._stream.flush()
