@@ -44,7 +44,9 @@ def test_a_crashed_streaming_bag_keeps_its_metadata(tmp_path: Path) -> None:
     w = BagWriter(path, atomic=False)
     _write(w)
     w.flush()
-    w.abort()  # as after SIGKILL: no summary, no footer
-    reader = BagReader(path)
+    crashed = tmp_path / "crashed.mcap"  # the bytes on disk at a SIGKILL: no summary, no footer
+    crashed.write_bytes(path.read_bytes())
+    w.close()
+    reader = BagReader(crashed)
     assert reader.truncated
     assert reader.mcap_metadata() == {"hev_em.test": DATA}
