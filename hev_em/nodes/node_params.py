@@ -8,6 +8,7 @@ not a traceback: the nodes raise NodeConfigError, and run_node() prints it and r
 from __future__ import annotations
 
 import re
+import signal
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -121,6 +122,11 @@ def init_ros(args: Sequence[str]) -> None:
     import rclpy
     from rclpy.impl.implementation_singleton import rclpy_implementation
 
+    # rclpy's own SIGINT handler shuts the context down (spin ends in ExternalShutdownException,
+    # as on SIGTERM) and then calls the previous Python handler: with the default one that
+    # raises KeyboardInterrupt at any bytecode, even inside rclpy's Task.__init__, whose
+    # half-built Task then prints a traceback from __del__. Ignoring it leaves rclpy's path.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         rclpy.init(args=list(args))
     except rclpy_implementation.RCLError as exc:
@@ -160,6 +166,7 @@ def node_main(
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
+    from rclpy.impl.implementation_singleton import rclpy_implementation
 
     prog = table.node
     args = list(sys.argv[1:] if argv is None else argv)
@@ -180,6 +187,9 @@ def node_main(
                 rclpy.spin(node)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
+        except rclpy_implementation.RCLError:
+            if rclpy.ok():  # else a signal shut the context down inside rclpy's wait
+                raise
         finally:
             if node is not None:
                 node.destroy_node()
