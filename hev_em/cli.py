@@ -1,6 +1,6 @@
 """The ``hev-em`` command line (also ``python -m hev_em``).
 
-Subcommands: cycles, simulate, table3, dp, compare, fuelmap. Each prints a
+Subcommands: cycles, simulate, table3, dp, compare, fuelmap, validate. Each prints a
 human summary, or one JSON object with ``--json``; ``--out DIR`` writes
 result.json, timeseries.csv and plots. A user mistake (bad cycle, vehicle
 file, argument) is one line on stderr and exit code 2, never a traceback.
@@ -189,7 +189,7 @@ def cmd_table3(args: argparse.Namespace) -> int:
     if not args.no_dp:
         dp_run = _dp_run(model, demand, args.dp_resolution)
         if dp_run is not None:
-            rows.insert(1, SimRow("Sim2", "dynamic programming (benchmark)", dp_run, 0.0))
+            rows.insert(1, SimRow("Sim2", "dynamic programming (benchmark)", dp_run, None))
     base_fuel = rows[0].run.fuel_g
     table = [r.as_dict(base_fuel) for r in rows]
     md = table3_markdown(table)
@@ -213,7 +213,16 @@ def cmd_table3(args: argparse.Namespace) -> int:
 def _dp_run(model: Any, demand: Any, resolution: float) -> Any:
     from hev_em.dp import solve_dp
 
-    return solve_dp(model, demand, resolution, progress=False).to_run()
+    result = solve_dp(model, demand, resolution, progress=False, relax=True)
+    _warn_violations(result.violations, demand.cycle_name)
+    return result.to_run()
+
+
+def _warn_violations(violations: list[dict[str, Any]], what: str) -> None:
+    """One line on stderr when the DP's best run breaks a constraint (the JSON has them all)."""
+    if violations:
+        text = "; ".join(v["message"] for v in violations)
+        print(f"hev-em: warning: DP on {what}: {text}", file=sys.stderr)
 
 
 def cmd_dp(args: argparse.Namespace) -> int:
@@ -229,9 +238,11 @@ def cmd_dp(args: argparse.Namespace) -> int:
             args.resolution,
             progress=not args.json,
             terminal="equal" if args.end == "eq" else "at_least",
+            relax=True,
         )
     except DpInfeasibleError as exc:
         raise CliError(str(exc)) from None
+    _warn_violations(result.violations, demand.cycle_name)
     run = result.to_run()
     summary = run.summary()
     out = _out_dir(args)
@@ -287,6 +298,63 @@ def cmd_compare(args: argparse.Namespace) -> int:
         write_text_atomic(out / "result.json", json.dumps(_finite(obj), indent=2) + "\n")
     _emit(args, obj, text)
     return 0
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    """Baseline, PI and DP over a corpus (hev_em.analysis.validate); exit 1 if nothing ran."""
+    from hev_em.analysis.validate import (
+        collect_drives,
+        default_vehicle_paths,
+        markdown,
+        plot_validation,
+        run_validation,
+    )
+
+    if args.jobs is not None and args.jobs < 1:
+        raise CliError(f"--jobs {args.jobs}: must be at least 1")
+    if not 0.0 < args.dp_resolution < 0.1:
+        raise CliError(f"--dp-resolution {args.dp_resolution}: must lie in (0, 0.1)")
+    roots = [Path(p) for p in args.paths]
+    for p in roots:
+        if not p.exists():
+            raise CliError(f"{p}: no such file or directory")
+    drives = collect_drives(roots)
+    if not drives:
+        raise CliError(f"no *.csv drives in {', '.join(args.paths)}")
+    vehicles = [Path(v) for v in args.vehicle] if args.vehicle else default_vehicle_paths()
+    for v in vehicles:
+        _vehicle(str(v))  # a bad vehicle file is the user's: one line, exit 2
+    out = _out_dir(args)
+    val = run_validation(
+        drives,
+        vehicles,
+        roots=roots,
+        dp_soe_res=args.dp_resolution,
+        jobs=args.jobs,
+        progress=_validate_bar(len(drives) * len(vehicles)),
+    )
+    md = markdown(val)
+    if out is not None:
+        from hev_em.sim.run import write_text_atomic
+
+        write_text_atomic(out / "validate.md", md)
+        write_text_atomic(out / "result.json", json.dumps(_finite(val.to_json()), indent=2) + "\n")
+        plot_validation(val, out / "validate.png")
+    _emit(args, val.to_json(), md)
+    return 0 if any(r["error"] is None for r in val.rows) else 1
+
+
+def _validate_bar(total: int) -> Callable[[int], None] | None:
+    """A tqdm bar on stderr, one tick per drive x vehicle (closed at exit)."""
+    try:
+        from tqdm import tqdm
+    except ImportError:  # pinned; a bare checkout still runs
+        return None
+    import atexit
+
+    bar = tqdm(total=total, desc="validate", unit="run", file=sys.stderr, leave=False)
+    atexit.register(bar.close)
+    return bar.update
 
 
 # -- the parser --------------------------------------------------------------------------------
@@ -372,7 +440,30 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("compare", cmd_compare, "fuel of a recorded run against DP on its demand", cycle=False)
     p.add_argument("bag", metavar="BAG", help="an MCAP file or rosbag2 directory")
     p.add_argument("--vehicle", metavar="YAML", help="vehicle parameters of the run")
+    _add_validate(sub)
     return parser
+
+
+def _add_validate(sub: Any) -> None:
+    text = "baseline, PI lambda and DP over a corpus of drives, per vehicle"
+    p = sub.add_parser("validate", help=text, description=text)
+    p.set_defaults(func=cmd_validate)
+    p.add_argument("paths", nargs="+", metavar="DIR|CSV", help="drives: CSV files, directories")
+    p.add_argument(
+        "--vehicle",
+        action="append",
+        metavar="YAML",
+        help="a vehicle (repeatable; default: the three in config/)",
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--out", metavar="DIR", help="write validate.md, result.json, validate.png")
+    p.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
+    p.add_argument(
+        "--dp-resolution",
+        type=_positive_float,
+        default=5e-4,
+        help="DP SOE grid step as a fraction (default 5e-4; coarser on very long drives)",
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -33,6 +33,9 @@ PAPER_REDUCTION_PCT: dict[str, float | None] = {
 
 SIM_MODES = {"Sim3": "all", "Sim5": "MA,C", "Sim6": "MO,R", "Sim7": "MO,C"}
 
+#: The cycle the paper's reductions were reported on; on any other, the column is n/a.
+PAPER_CYCLE = "nedc"
+
 
 @dataclass
 class SimRow:
@@ -41,21 +44,24 @@ class SimRow:
     name: str
     description: str
     run: Run
-    lambda_gpj: float
+    lambda_gpj: float | None  # None: the run has no lambda (baseline, DP); corrected with 0
     residual_soe: float | None = None
 
     def as_dict(self, base_fuel_g: float) -> dict[str, Any]:
-        corr = self.run.fuel_corrected_g(self.lambda_gpj)
+        lam = 0.0 if self.lambda_gpj is None else self.lambda_gpj
+        corr = self.run.fuel_corrected_g(lam)
+        on_paper_cycle = self.run.cycle.lower() == PAPER_CYCLE
         return {
             "sim": self.name,
             "description": self.description,
             "fuel_g": self.run.fuel_g,
             "fuel_corrected_g": corr,
             "reduction_pct": 100.0 * (1.0 - corr / base_fuel_g),
-            "paper_reduction_pct": PAPER_REDUCTION_PCT.get(self.name),
+            "paper_reduction_pct": PAPER_REDUCTION_PCT.get(self.name) if on_paper_cycle else None,
             "soe_end": self.run.e_s_end_j / self.run.e_cap_j,
             "lambda_gpj": self.lambda_gpj,
             "residual_soe": self.residual_soe,
+            **self.run.shortfall(),
         }
 
 
@@ -63,7 +69,7 @@ def table3_rows(model: Topology, demand: DemandSeries) -> list[SimRow]:
     """Sim1 and Sim3-Sim7 on one demand (Sim2, DP, is added by the caller)."""
     soe_ref = model.vehicle.strategy.soe_ref
     base = simulate(model, demand, BaselineStrategy(model))
-    rows = [SimRow("Sim1", "baseline BL: engine on, battery idle", base, 0.0)]
+    rows = [SimRow("Sim1", "baseline BL: engine on, battery idle", base, None)]
     descr = {
         "Sim3": "law (61), constant lambda ending at SOE_ref",
         "Sim5": "Sim3 with MA and C only (no MO, no R)",
@@ -94,9 +100,10 @@ def table3_markdown(rows: list[dict[str, Any]]) -> str:
             if paper is None
             else (f"~{paper:.1f}" if r["sim"] in ("Sim3", "Sim4") else f"{paper:.1f}")
         )
+        lam = r["lambda_gpj"]
+        lam_s = "n/a" if lam is None else f"{lam:.4e}"
         lines.append(
             f"| {r['sim']} | {r['description']} | {r['fuel_g']:.2f} | {r['soe_end']:.4f} | "
-            f"{r['fuel_corrected_g']:.2f} | {r['reduction_pct']:.2f} | {paper_s} | "
-            f"{r['lambda_gpj']:.4e} |"
+            f"{r['fuel_corrected_g']:.2f} | {r['reduction_pct']:.2f} | {paper_s} | {lam_s} |"
         )
     return head + "\n".join(lines) + "\n"

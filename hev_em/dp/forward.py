@@ -23,7 +23,7 @@ from hev_em.model.demand import Demand
 from hev_em.model.topology import Topology
 from hev_em.strategy.controller import Command
 from hev_em.strategy.ecms import EcmsLaw
-from hev_em.strategy.modes import ModeSet, classify
+from hev_em.strategy.modes import Mode, ModeSet, classify
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -43,6 +43,7 @@ class DpPolicy:
         backward: Backward,
         modes: ModeSet | None = None,
         on_step: Callable[[int], None] | None = None,
+        serve_beyond: bool = False,
     ) -> None:
         self.model = model
         self.modes = ModeSet() if modes is None else modes
@@ -50,6 +51,10 @@ class DpPolicy:
         self.stages = stages
         self.bw = backward
         self.on_step = on_step
+        #: serve_beyond: a step with no finite decision gets the plant's fallback (counted
+        #: in left_region) instead of an error.
+        self.serve_beyond = serve_beyond
+        self.left_region: list[int] = []
 
     def reset(self) -> None:
         """Stateless: the step index comes with the demand."""
@@ -76,6 +81,8 @@ class DpPolicy:
         """Best decision at the true E_s: exact stage fuel + V_{k+1} (rounded-down landing)."""
         k = d.step
         st = self.stages[k]
+        if st.forced:
+            return self._served_as_plant(d, e_s_j)
         dt = st.dt_s
         g = self.bw.grid
         rows, base = self.bw.rows[k + 1], float(self.bw.base_g[k + 1])
@@ -89,6 +96,9 @@ class DpPolicy:
         if off is not None and (cand := self._landings(k, e_s_j, dt, off)) is not None:
             a, b, p = cand
             best = _pick(rows[a : b + 1].astype(np.float64) + base, p, False, a, best)
+        if (best is None or not math.isfinite(best[0])) and self.serve_beyond:
+            self.left_region.append(k)
+            return self._served_as_plant(d, e_s_j)
         if best is None or not math.isfinite(best[0]):
             raise RuntimeError(
                 f"DP forward pass: no feasible decision at step {k} from E_s = {e_s_j:.3f} J "
@@ -102,6 +112,25 @@ class DpPolicy:
         lam = _costate_gpj(rows, node, g.de_j)
         mode = classify(engine_on, d.p_d_w, p_s, fuel)
         return Command(k, engine_on, act.p_em_w, p_s, lam, mode, fuel, act.p_em1_w, act.p_em2_w)
+
+    def _served_as_plant(self, d: Demand, e_s_j: float) -> Command:
+        """The plant's fallback (engine on, safe_actuators): what the plant serves a step
+        beyond the drive train with, so the run books it as the backward pass did."""
+        if self.on_step is not None:
+            self.on_step(d.step)
+        act, _ = self.model.safe_actuators(d, e_s_j)
+        flow = self.model.flow_of(d, True, act)
+        return Command(
+            d.step,
+            True,
+            act.p_em_w,
+            flow.p_s_w,
+            0.0,
+            Mode.FALLBACK,
+            flow.fuel_rate_gps,
+            act.p_em1_w,
+            act.p_em2_w,
+        )
 
     def _engine_off_interval(self, d: Demand, e_s_j: float) -> tuple[float, float] | None:
         """(P_s lo, hi) with the engine off at the true E_s, as in stage_of."""

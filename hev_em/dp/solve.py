@@ -53,6 +53,10 @@ class DpResult:
     terminal: Terminal
     wall_s: dict[str, float] = field(default_factory=dict)  # stages, backward, forward, total
     backward: Backward | None = None  # value function (kept only if asked for)
+    #: What the run breaks (relax=True only): SOE window, end constraint; [] when none.
+    violations: list[dict[str, Any]] = field(default_factory=list)
+    #: relax=True: the window and end SOE the returned run was solved for.
+    relaxed: dict[str, Any] | None = None
 
     @property
     def fuel_g(self) -> float:
@@ -92,6 +96,8 @@ class DpResult:
             "dp_value_g": self.value_g,
             "wall_s": self.wall_s.get("total", float("nan")),
             "wall_s_parts": dict(self.wall_s),
+            **({} if self.relaxed is None else {"violations": self.violations}),
+            **({} if self.relaxed is None else {"relaxed": self.relaxed}),
         }
 
     def to_run(self) -> Run:
@@ -115,12 +121,30 @@ def solve_dp(
     store: Store = "auto",
     progress: bool | None = None,
     keep_backward: bool = False,
+    relax: bool = False,
 ) -> DpResult:
     """Optimal fuel over `demand` with E_s on a grid of soe_res * E_cap (module doc).
 
     soe0 and soe_ref default to the vehicle's battery.soe0 and strategy.soe_ref.
-    Raises DpInfeasibleError when no decision sequence meets the constraints.
+    Raises DpInfeasibleError when no decision sequence meets the constraints, unless
+    relax: then a step beyond the drive train is served as the plant serves it, and an
+    unreachable end or SOE window is relaxed (hev_em.dp.relax); the result's
+    `violations` say what the returned run breaks, where and by how much.
     """
+    if relax:
+        from hev_em.dp.relax import solve_relaxed
+
+        return solve_relaxed(
+            model,
+            demand,
+            soe_res,
+            soe0=soe0,
+            soe_ref=soe_ref,
+            terminal=terminal,
+            modes=modes,
+            store=store,
+            progress=progress,
+        )
     if terminal not in ("equal", "at_least"):
         raise ValueError(f"terminal must be 'equal' or 'at_least', got {terminal!r}")
     if not 0.0 < soe_res < 1.0:

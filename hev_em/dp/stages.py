@@ -44,6 +44,8 @@ class Stage:
     on_fuel_gps: FloatArray | None
     #: S = 0: feasible P_s interval, lo == hi when propelling (None: infeasible).
     off_p_s_w: tuple[float, float] | None
+    #: True: beyond the drive train, served by the plant's fallback (one engine-on point).
+    forced: bool = False
 
     def __post_init__(self) -> None:
         if (self.on_p_s_w is None) != (self.on_fuel_gps is None):
@@ -96,8 +98,27 @@ def _check_window_not_binding(model: Topology, d: Demand, e_mid_j: float) -> Non
         )
 
 
-def stage_of(model: Topology, law: EcmsLaw, d: Demand, modes: ModeSet) -> Stage:
-    """The Stage of one demand, from the model's own bounds, kinks and fuel."""
+def forced_stage(model: Topology, d: Demand, e_s_j: float) -> Stage:
+    """A step beyond the drive train, served as the plant serves it: its fallback
+    (safe_actuators, engine on, sim/plant.py), one P_s at that flow's fuel."""
+    act, _ = model.safe_actuators(d, e_s_j)
+    flow = model.flow_of(d, True, act)
+    return Stage(
+        float(d.dt_s),
+        np.array([flow.p_s_w], dtype=np.float64),
+        np.array([flow.fuel_rate_gps], dtype=np.float64),
+        None,
+        forced=True,
+    )
+
+
+def stage_of(
+    model: Topology, law: EcmsLaw, d: Demand, modes: ModeSet, serve_beyond: bool = False
+) -> Stage:
+    """The Stage of one demand, from the model's own bounds, kinks and fuel.
+
+    serve_beyond: a step where neither engine state is feasible becomes the plant's
+    fallback (forced_stage) instead of a stage without decisions."""
     e_mid = _mid_window_j(model)
     _check_window_not_binding(model, d, e_mid)
     on_p: FloatArray | None = None
@@ -115,6 +136,8 @@ def stage_of(model: Topology, law: EcmsLaw, d: Demand, modes: ModeSet) -> Stage:
         on_p = np.array(pts, dtype=np.float64)
         on_f = np.array([law.engine_on_cost(d, p, 0.0)[1] for p in pts], dtype=np.float64)
     off = law.engine_off_interval_w(d, e_mid)  # (54)-(58), mode exclusion included
+    if serve_beyond and on_p is None and off is None:
+        return forced_stage(model, d, e_mid)
     return Stage(float(d.dt_s), on_p, on_f, off)
 
 
@@ -123,9 +146,14 @@ _PHYSICS = attrgetter(*(f.name for f in fields(Demand) if f.name not in ("step",
 
 
 def build_stages(
-    model: Topology, demand: DemandSeries | Sequence[Demand], modes: ModeSet | None = None
+    model: Topology,
+    demand: DemandSeries | Sequence[Demand],
+    modes: ModeSet | None = None,
+    serve_beyond: bool = False,
 ) -> list[Stage]:
-    """One Stage per step of the cycle; equal demands (idling, repeated phases) share one."""
+    """One Stage per step of the cycle; equal demands (idling, repeated phases) share one.
+
+    serve_beyond: steps beyond the drive train become forced stages (stage_of)."""
     modes = ModeSet() if modes is None else modes
     law = EcmsLaw(model, modes)
     steps = demand.steps() if isinstance(demand, DemandSeries) else list(demand)
@@ -135,6 +163,6 @@ def build_stages(
         key = _PHYSICS(d)
         st = cache.get(key)
         if st is None:
-            st = cache[key] = stage_of(model, law, d, modes)
+            st = cache[key] = stage_of(model, law, d, modes, serve_beyond)
         out.append(st)
     return out

@@ -22,7 +22,13 @@ from hev_em.model.demand import Demand
 from hev_em.model.engine import FuelLine, FuelMap
 from hev_em.model.motor_generator import MotorGenerator
 from hev_em.model.params import VehicleParams
-from hev_em.model.topology import BOUND_TOL_W, Actuators, PowerFlow
+from hev_em.model.topology import (
+    BOUND_TOL_W,
+    Actuators,
+    PowerFlow,
+    battery_excess_w,
+    shortfall_of,
+)
 
 
 class ParallelHybrid:
@@ -172,6 +178,12 @@ class ParallelHybrid:
             return Actuators(min(max(p_em, self.mg.p_em_min_w), self.mg.p_em_max_w)), True
         lo, hi = interval
         return Actuators(min(max(p_em, lo), hi)), not (lo <= p_em <= hi)
+
+    def shortfall_w(self, d: Demand, flow: PowerFlow) -> float:
+        # The fallback books P_m = P_split + P_em (14) even beyond full load (38).
+        beyond = max(0.0, flow.p_m_w - self.engine_line(d).p_max_w) if flow.engine_on else 0.0
+        unmet = max(0.0, -flow.p_brake_w) + beyond + battery_excess_w(self.battery, flow)
+        return shortfall_of(d, unmet)
 
 
 class ParallelEngineOn:

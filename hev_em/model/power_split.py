@@ -28,7 +28,13 @@ from hev_em.model.power_split_envelope import (
 )
 from hev_em.model.power_split_feasibility import SplitFeasibility, clamp_into, nonzero
 from hev_em.model.power_split_kinematics import GearState, SplitKinematics, powers_from_engine_point
-from hev_em.model.topology import BOUND_TOL_W, Actuators, PowerFlow
+from hev_em.model.topology import (
+    BOUND_TOL_W,
+    Actuators,
+    PowerFlow,
+    battery_excess_w,
+    shortfall_of,
+)
 
 #: Envelopes kept (the law, the plant and the DP revisit the last few ticks).
 CONTEXT_CACHE = 64
@@ -278,3 +284,14 @@ class PowerSplitHybrid:
         lo, hi = interval
         p = min(max(0.0, lo), hi)
         return self.actuators(d, True, p), not (lo <= 0.0 <= hi)
+
+    def shortfall_w(self, d: Demand, flow: PowerFlow) -> float:
+        # The fallback books the engine point (17)-(23) of its set-points even beyond the
+        # torque limit (65), and the battery beyond (40).
+        beyond = 0.0
+        if flow.engine_on and flow.omega_ice_radps > 0.0:
+            w = flow.omega_ice_radps
+            tau_max = float(self.engine.torque_max_nm(w))
+            beyond = max(0.0, flow.p_m_w - tau_max * w)
+        unmet = max(0.0, -flow.p_brake_w) + beyond + battery_excess_w(self.battery, flow)
+        return shortfall_of(d, unmet)

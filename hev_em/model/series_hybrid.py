@@ -41,7 +41,13 @@ from hev_em.model.demand import Demand
 from hev_em.model.engine_map import DEFAULT_FIT_TOL_GPS, ConvexFuelFit, ELine, EngineMap, convex_fit
 from hev_em.model.motor_generator import MotorGenerator
 from hev_em.model.params import ConfigError, EngineMapParams, VehicleParams
-from hev_em.model.topology import BOUND_TOL_W, Actuators, PowerFlow
+from hev_em.model.topology import (
+    BOUND_TOL_W,
+    Actuators,
+    PowerFlow,
+    battery_excess_w,
+    shortfall_of,
+)
 
 #: Traction electric power the motor may take or give in one step: (lo, hi, demand beyond it).
 Traction = tuple[float, float, bool]
@@ -241,6 +247,13 @@ class SeriesHybrid:
         lo, hi = interval
         p_s = min(max(0.0, lo), hi)
         return self.actuators(d, True, p_s), beyond or not (lo <= 0.0 <= hi)
+
+    def shortfall_w(self, d: Demand, flow: PowerFlow) -> float:
+        # A traction clamp shows as p_brake_w < 0 (module doc); the fallback may also book
+        # the generator beyond P_gm,max or the battery beyond (40).
+        beyond = max(0.0, flow.p_m_w - self.p_gm_max_w) if flow.engine_on else 0.0
+        unmet = max(0.0, -flow.p_brake_w) + beyond + battery_excess_w(self.battery, flow)
+        return shortfall_of(d, unmet)
 
 
 class SeriesEngineOn:

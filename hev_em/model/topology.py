@@ -24,6 +24,9 @@ from hev_em.model.params import VehicleParams
 #: Commands closer than this to a bound are taken as on it (rounding, not a clamp).
 BOUND_TOL_W = 1e-6
 
+#: A step short by less than this (W) of its demand is served (rounding, not a shortfall).
+SHORTFALL_TOL_W = 1e-3
+
 
 @dataclass(frozen=True, slots=True)
 class PowerFlow:
@@ -111,3 +114,25 @@ class Topology(Protocol):
         """The fallback, engine on with the battery idle; True if even that had to be
         clamped (demand beyond the drive train)."""
         ...
+
+    def shortfall_w(self, d: Demand, flow: PowerFlow) -> float:
+        """Drive-train power of P_d (13) that `flow` does not really deliver: the unmet
+        demand its books show (negative p_brake_w) plus what it books beyond the engine's
+        full load (38) or the battery's power bound (40); 0 for a step within the limits
+        (docs/shortfall.md)."""
+        ...
+
+
+def battery_excess_w(battery: Battery, flow: PowerFlow) -> float:
+    """Terminal power a flow draws or feeds beyond the battery's bounds (40), W."""
+    return max(0.0, battery.p_b_min_w - flow.p_b_w) + max(0.0, flow.p_b_w - battery.p_b_max_w)
+
+
+def shortfall_of(d: Demand, unmet_w: float) -> float:
+    """Shortfall of a step from the power its flow cannot deliver: only while driving
+    (P_d > 0; braking is always served, the friction brakes take the rest), at most P_d,
+    and 0 below SHORTFALL_TOL_W."""
+    if d.p_d_w <= 0.0:
+        return 0.0
+    short = min(unmet_w, d.p_d_w)
+    return short if short > SHORTFALL_TOL_W else 0.0

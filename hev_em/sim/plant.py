@@ -30,6 +30,7 @@ class PlantStep:
     clamped: bool
     fallback: bool
     reason: str  # why the fallback or the clamp, '' if neither
+    shortfall_w: float = 0.0  # drive-train power of P_d not delivered (docs/shortfall.md)
 
 
 class Plant:
@@ -99,4 +100,5 @@ class Plant:
             clamped,
             fallback,
             reason,
+            m.shortfall_w(d, flow),
         )

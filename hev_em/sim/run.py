@@ -98,6 +98,25 @@ class Run:
         lam = self.lambda_mean_gpj if lambda_gpj is None else lambda_gpj
         return self.fuel_g - lam * (self.e_s_end_j - self.e_s0_j)
 
+    def shortfall(self) -> dict[str, Any]:
+        """Trace shortfall (docs/shortfall.md): steps short of P_d, energy short (J), largest
+        power deficit (W), largest speed deficit (m/s); zeros for a run without the signals."""
+        p = self.signals.get("p_short_w")
+        v = self.signals.get("v_short_mps")
+        if p is None or p.size == 0:
+            return {
+                "shortfall_steps": 0,
+                "shortfall_energy_j": 0.0,
+                "shortfall_max_power_w": 0.0,
+                "shortfall_max_speed_mps": 0.0,
+            }
+        return {
+            "shortfall_steps": int(np.count_nonzero(p > 0.0)),
+            "shortfall_energy_j": float(np.sum(p * self.dt_s())),
+            "shortfall_max_power_w": float(np.max(p)),
+            "shortfall_max_speed_mps": float(np.max(v)) if v is not None and v.size else 0.0,
+        }
+
     def summary(self) -> dict[str, Any]:
         """result.json: the figures of the run."""
         dt = self.dt_s()
@@ -122,6 +141,7 @@ class Run:
             "engine_on_s": float(np.sum(self.signals["engine_on"] * dt)),
             "clamped_steps": int(np.sum(self.signals["clamped"])),
             "fallback_steps": int(np.sum(self.signals["fallback"])),
+            **self.shortfall(),
         }
         out.update(self.extra)
         return out
@@ -141,6 +161,24 @@ class Run:
             for row in zip(*arrays, strict=True):
                 w.writerow([f(float(x)) for f, x in zip(fmt, row, strict=True)])
         tmp.replace(out_dir / "timeseries.csv")
+
+
+def speed_deficit_mps(
+    p_short_w: FloatArray, v_mps: FloatArray, dt_s: FloatArray, mass_kg: float
+) -> FloatArray:
+    """Speed the car would lose if the energy short on consecutive steps came out of its
+    kinetic energy (docs/shortfall.md, eq. (S3)): with E_k the energy short since the last
+    step that was served, dv_k = v_k - sqrt(max(0, v_k^2 - 2 E_k / m)); 0 on served steps."""
+    out = np.zeros(p_short_w.size)
+    e_j = 0.0
+    for k in range(p_short_w.size):
+        if p_short_w[k] <= 0.0:
+            e_j = 0.0
+            continue
+        e_j += float(p_short_w[k] * dt_s[k])
+        v = float(v_mps[k])
+        out[k] = v - math.sqrt(max(0.0, v * v - 2.0 * e_j / mass_kg))
+    return out
 
 
 def write_text_atomic(path: Path, text: str) -> None:

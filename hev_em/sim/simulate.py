@@ -12,7 +12,7 @@ import numpy as np
 from hev_em.model.demand import DemandSeries
 from hev_em.model.topology import Topology
 from hev_em.sim.plant import Plant
-from hev_em.sim.run import COLUMNS, Run
+from hev_em.sim.run import COLUMNS, Run, speed_deficit_mps
 from hev_em.strategy.controller import Strategy
 
 
@@ -27,10 +27,12 @@ def simulate(
     plant = Plant(model, soe0)
     strategy.reset()
     rows = []
+    short = []
     for d in demand.steps():
         cmd = strategy.step(d, plant.e_s_j)
         s = plant.step(d, cmd.engine_on, cmd.p_em_w, cmd.p_em1_w, cmd.p_em2_w)
         f = s.flow
+        short.append(s.shortfall_w)
         rows.append(
             (
                 d.step,
@@ -61,6 +63,13 @@ def simulate(
     table = np.array(rows, dtype=np.float64).reshape(-1, len(COLUMNS))
     signals = {c: table[:, i].copy() for i, c in enumerate(COLUMNS)}
     v = model.vehicle
+    signals["p_short_w"] = np.array(short, dtype=np.float64)
+    signals["v_short_mps"] = speed_deficit_mps(
+        signals["p_short_w"],
+        signals["v_mps"],
+        np.diff(signals["t_s"], prepend=0.0),
+        v.chassis.mass_kg,
+    )
     return Run(
         demand.cycle_name,
         strategy.name,

@@ -52,3 +52,27 @@ def test_mode_exclusion_shows_in_the_runs(table: dict[str, dict[str, Any]]) -> N
     assert table["Sim3"]["reduction_pct"] >= max(
         table[s]["reduction_pct"] for s in ("Sim5", "Sim6", "Sim7")
     )
+
+
+def test_paper_column_and_lambda_are_na_where_they_do_not_apply() -> None:
+    """Off NEDC the paper's percentages do not apply; baseline and DP have no lambda."""
+    import numpy as np
+
+    from hev_em.analysis.scenarios import SimRow, table3_markdown
+    from hev_em.cycles.cycle import Cycle
+    from hev_em.model.demand import demand_series
+    from hev_em.model.factory import make_topology
+    from hev_em.model.params import default_vehicle_path, load_vehicle
+    from hev_em.sim.simulate import simulate
+    from hev_em.strategy.controller import BaselineStrategy
+
+    model = make_topology(load_vehicle(default_vehicle_path()))
+    t = np.arange(31, dtype=float)
+    cyc = Cycle("udds", t, np.minimum(t, 10.0), np.zeros_like(t))
+    run = simulate(model, demand_series(model.vehicle, cyc), BaselineStrategy(model))
+    rows = [SimRow("Sim1", "baseline", run, None), SimRow("Sim3", "law", run, 1e-4)]
+    table = [r.as_dict(run.fuel_g) for r in rows]
+    assert [r["paper_reduction_pct"] for r in table] == [None, None]
+    assert table[0]["lambda_gpj"] is None and table[1]["lambda_gpj"] == 1e-4
+    lines = table3_markdown(table).splitlines()[2:]
+    assert lines[0].endswith("| n/a | n/a |") and lines[1].endswith("| n/a | 1.0000e-04 |")

@@ -1,0 +1,277 @@
+"""Validation over a corpus of drives: baseline, PI lambda (ecms-pi) and DP per vehicle.
+
+Why: the online law must stay charge-sustaining and near the DP optimum on drives it was
+not tuned on (issue 12). One row per drive x vehicle, one summary per vehicle; a drive
+that is not a cycle gets its error in its row and the run goes on.
+
+SOE-corrected fuel is Run.fuel_corrected_g(lambda) as Table III computes it, with the
+PI run's mean lambda (g/J) for both PI and DP, so the two are corrected alike.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+#: Drives at least this long are judged (end SOE, window, gap to DP).
+JUDGED_MIN_S = 600.0
+
+#: End-SOE error within which a drive counts as charge-sustaining.
+SOE_TOL = 0.02
+
+#: DP end SOE this close to SOE_ref counts as "DP ends at SOE_ref".
+DP_AT_REF_TOL = 1e-3
+
+#: Node-stages above which the DP grid is coarsened for a long drive (memory, time).
+MAX_NODE_STAGES = 3e7
+
+#: The vehicles validated by default (config/).
+DEFAULT_VEHICLES = ("p_hev_midsize.yaml", "s_hev.yaml", "sp_hev.yaml")
+
+
+def default_vehicle_paths() -> list[Path]:
+    """The three bundled vehicles of config/, beside the default P-HEV."""
+    from hev_em.model.params import default_vehicle_path
+
+    cfg = default_vehicle_path().parent
+    return [cfg / name for name in DEFAULT_VEHICLES]
+
+
+def collect_drives(paths: Iterable[str | Path]) -> list[Path]:
+    """Each CSV given, and every *.csv under each directory given (recursively, sorted)."""
+    out: list[Path] = []
+    for p in paths:
+        path = Path(p)
+        if path.is_dir():
+            out.extend(sorted(path.rglob("*.csv")))
+        else:
+            out.append(path)
+    return out
+
+
+def _label(drive: Path, roots: Sequence[Path]) -> str:
+    for r in roots:
+        if r.is_dir():
+            try:
+                return str(drive.relative_to(r))
+            except ValueError:
+                continue
+    return drive.name
+
+
+def validate_one(drive: str, vehicle: str, dp_soe_res: float) -> dict[str, Any]:
+    """The row of one drive x vehicle; an error (a bad file, a failed run) goes in the row."""
+    from hev_em.cycles import load_cycle
+    from hev_em.dp import solve_dp
+    from hev_em.model.demand import demand_series
+    from hev_em.model.factory import make_topology
+    from hev_em.model.params import load_vehicle
+    from hev_em.sim.simulate import simulate
+    from hev_em.strategy.factory import make_strategy
+
+    row: dict[str, Any] = {"drive": drive, "vehicle": Path(vehicle).stem, "error": None}
+    try:
+        v = load_vehicle(vehicle)
+        row["vehicle"] = v.name
+        cycle = load_cycle(Path(drive))
+        model = make_topology(v)
+        demand = demand_series(v, cycle)
+        base = simulate(model, demand, make_strategy(model, "baseline"))
+        pi = simulate(model, demand, make_strategy(model, "ecms-pi"))
+        bat = model.battery
+        res = max(dp_soe_res, (bat.soe_max - bat.soe_min) * (base.n_steps + 1) / MAX_NODE_STAGES)
+        dp = solve_dp(model, demand, res, progress=False, relax=True)
+    except Exception as exc:  # noqa: BLE001 - a bad drive is reported in its row, not raised
+        row["error"] = f"{type(exc).__name__}: {exc}".splitlines()[0]
+        return row
+    soe_ref = v.strategy.soe_ref
+    lam = pi.lambda_mean_gpj
+    soe = pi["soe"]
+    pi_corr = pi.fuel_corrected_g(lam)
+    dp_corr = dp.run.fuel_corrected_g(lam)
+    s = pi.summary()
+    row.update(
+        {
+            "duration_s": s["duration_s"],
+            "distance_km": s["distance_m"] / 1e3,
+            "soe_ref": soe_ref,
+            "pi_soe_end": pi.e_s_end_j / pi.e_cap_j,
+            "pi_soe_err": abs(pi.e_s_end_j / pi.e_cap_j - soe_ref),
+            "pi_soe_min": float(soe.min()),
+            "pi_soe_max": float(soe.max()),
+            "pi_in_window": bool(
+                soe.min() >= bat.soe_min - 1e-9 and soe.max() <= bat.soe_max + 1e-9
+            ),
+            "pi_lambda_mean_gpj": lam,
+            "baseline_fuel_g": base.fuel_g,
+            "pi_fuel_g": pi.fuel_g,
+            "pi_fuel_corrected_g": pi_corr,
+            "dp_fuel_g": dp.fuel_g,
+            "dp_fuel_corrected_g": dp_corr,
+            "gap_pct": 100.0 * (pi_corr / dp_corr - 1.0) if dp_corr > 0 else math.nan,
+            "dp_soe_end": dp.soe_end,
+            "dp_soe_res": res,
+            "dp_at_ref": bool(abs(dp.soe_end - soe_ref) <= DP_AT_REF_TOL and not dp.violations),
+            "dp_violations": [x["message"] for x in dp.violations],
+            "shortfall_steps": s["shortfall_steps"],
+            "shortfall_energy_j": s["shortfall_energy_j"],
+            "shortfall_max_speed_mps": s["shortfall_max_speed_mps"],
+            "dp_shortfall_steps": dp.run.shortfall()["shortfall_steps"],
+        }
+    )
+    return row
+
+
+@dataclass
+class Validation:
+    """Rows (drive x vehicle) and the summary per vehicle."""
+
+    rows: list[dict[str, Any]]
+    summary: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        return {"rows": self.rows, "summary": self.summary}
+
+
+def summarise(rows: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Per vehicle, over drives of JUDGED_MIN_S or more where DP ends at SOE_ref: worst
+    end-SOE error, worst gap to DP, share within SOE_TOL; and how many rows ran at all."""
+    out: dict[str, dict[str, Any]] = {}
+    for veh in dict.fromkeys(r["vehicle"] for r in rows):
+        mine = [r for r in rows if r["vehicle"] == veh]
+        ok = [r for r in mine if r["error"] is None]
+        judged = [r for r in ok if r["duration_s"] >= JUDGED_MIN_S and r["dp_at_ref"]]
+        within = [r for r in judged if r["pi_soe_err"] <= SOE_TOL]
+        out[veh] = {
+            "drives": len(mine),
+            "errors": len(mine) - len(ok),
+            "dp_answered": len(ok),
+            "dp_with_violations": sum(1 for r in ok if r["dp_violations"]),
+            "judged": len(judged),
+            "worst_soe_err": max((r["pi_soe_err"] for r in judged), default=math.nan),
+            "worst_gap_pct": max((r["gap_pct"] for r in judged), default=math.nan),
+            "share_within_0p02": len(within) / len(judged) if judged else math.nan,
+            "in_window": sum(1 for r in judged if r["pi_in_window"]),
+        }
+    return out
+
+
+def run_validation(
+    drives: Sequence[Path],
+    vehicles: Sequence[Path],
+    *,
+    roots: Sequence[Path] = (),
+    dp_soe_res: float = 5e-4,
+    jobs: int | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> Validation:
+    """Every drive x vehicle (rows in that order); `progress(n)` after each finished row."""
+    tasks = [(str(d), str(v)) for d in drives for v in vehicles]
+    if jobs is None:
+        jobs = os.cpu_count() or 1
+    results: dict[int, dict[str, Any]] = {}
+    if jobs <= 1 or len(tasks) <= 1:
+        for i, (d, v) in enumerate(tasks):
+            results[i] = validate_one(d, v, dp_soe_res)
+            if progress is not None:
+                progress(1)
+    else:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            futs = {
+                pool.submit(validate_one, d, v, dp_soe_res): i for i, (d, v) in enumerate(tasks)
+            }
+            for fut in as_completed(futs):
+                i = futs[fut]
+                try:
+                    results[i] = fut.result()
+                except Exception as exc:  # noqa: BLE001 - a worker that died: its row says so
+                    d, v = tasks[i]
+                    results[i] = {"drive": d, "vehicle": Path(v).stem, "error": repr(exc)}
+                if progress is not None:
+                    progress(1)
+    rows = [results[i] for i in range(len(tasks))]
+    for r in rows:
+        r["drive"] = _label(Path(r["drive"]), roots)
+    return Validation(rows, summarise(rows))
+
+
+def _f(x: Any, fmt: str) -> str:
+    return "n/a" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, fmt)
+
+
+def markdown(val: Validation) -> str:
+    """The rows and the per-vehicle summary as markdown tables."""
+    head = (
+        "| drive | vehicle | duration [s] | km | SOE end PI | abs(SOE end - ref) | SOE min | "
+        "SOE max | in window | fuel PI [g] | corr. PI [g] | fuel DP [g] | corr. DP [g] | "
+        "gap PI-DP [%] | shortfall steps | note |\n|---|---|---|---|---|---|---|---|---|---|"
+        "---|---|---|---|---|---|\n"
+    )
+    lines = []
+    for r in val.rows:
+        if r["error"] is not None:
+            lines.append(f"| {r['drive']} | {r['vehicle']} |" + " |" * 13 + f" {r['error']} |")
+            continue
+        note = "; ".join(r["dp_violations"]) if r["dp_violations"] else ""
+        lines.append(
+            f"| {r['drive']} | {r['vehicle']} | {r['duration_s']:.0f} | {r['distance_km']:.2f} | "
+            f"{r['pi_soe_end']:.4f} | {r['pi_soe_err']:.4f} | {r['pi_soe_min']:.4f} | "
+            f"{r['pi_soe_max']:.4f} | {'yes' if r['pi_in_window'] else 'no'} | "
+            f"{r['pi_fuel_g']:.2f} | {r['pi_fuel_corrected_g']:.2f} | {r['dp_fuel_g']:.2f} | "
+            f"{r['dp_fuel_corrected_g']:.2f} | {_f(r['gap_pct'], '+.2f')} | "
+            f"{r['shortfall_steps']} | {note} |"
+        )
+    summ = [
+        "",
+        f"Summary over drives of {JUDGED_MIN_S / 60:.0f} min or more where DP ends at SOE_ref "
+        "(PI: ecms-pi; corrected fuel with the PI run's mean lambda for PI and DP):",
+        "",
+        "| vehicle | drives | errors | DP answered | judged | worst abs(SOE end - ref) | "
+        "worst gap [%] | within 0.02 | in window |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for veh, s in val.summary.items():
+        summ.append(
+            f"| {veh} | {s['drives']} | {s['errors']} | {s['dp_answered']} | {s['judged']} | "
+            f"{_f(s['worst_soe_err'], '.4f')} | {_f(s['worst_gap_pct'], '+.2f')} | "
+            f"{_f(s['share_within_0p02'], '.0%')} | {s['in_window']}/{s['judged']} |"
+        )
+    return head + "\n".join(lines) + "\n" + "\n".join(summ) + "\n"
+
+
+def plot_validation(val: Validation, path: Path) -> Path:
+    """End-SOE error and gap to DP per drive, one marker series per vehicle."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    drives = list(dict.fromkeys(r["drive"] for r in val.rows))
+    x = {d: i for i, d in enumerate(drives)}
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(max(7.0, 0.18 * len(drives) + 3), 6.5))
+    for veh in val.summary:
+        ok = [r for r in val.rows if r["vehicle"] == veh and r["error"] is None]
+        xs = [x[r["drive"]] for r in ok]
+        ax1.plot(xs, [r["pi_soe_end"] - r["soe_ref"] for r in ok], "o", ms=4, label=veh)
+        ax2.plot(xs, [r["gap_pct"] for r in ok], "o", ms=4, label=veh)
+    for y in (-SOE_TOL, SOE_TOL):
+        ax1.axhline(y, color="k", lw=0.6, ls="--")
+    ax2.axhline(1.0, color="k", lw=0.6, ls="--")
+    ax1.set_ylabel("SOE end - SOE_ref (PI)")
+    ax2.set_ylabel("gap PI to DP [%]")
+    ax2.set_xticks(range(len(drives)))
+    ax2.set_xticklabels(drives, rotation=90, fontsize=5)
+    ax1.set_xticks(range(len(drives)))
+    ax1.set_xticklabels([])
+    ax1.legend(fontsize=7)
+    fig.tight_layout()
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(path)
+    return path
