@@ -302,59 +302,16 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def cmd_validate(args: argparse.Namespace) -> int:
     """Baseline, PI and DP over a corpus (hev_em.analysis.validate); exit 1 if nothing ran."""
-    from hev_em.analysis.validate import (
-        collect_drives,
-        default_vehicle_paths,
-        markdown,
-        plot_validation,
-        run_validation,
-    )
+    from hev_em.analysis.validate import ValidateError, validate_command
 
-    if args.jobs is not None and args.jobs < 1:
-        raise CliError(f"--jobs {args.jobs}: must be at least 1")
-    if not 0.0 < args.dp_resolution < 0.1:
-        raise CliError(f"--dp-resolution {args.dp_resolution}: must lie in (0, 0.1)")
-    roots = [Path(p) for p in args.paths]
-    for p in roots:
-        if not p.exists():
-            raise CliError(f"{p}: no such file or directory")
-    drives = collect_drives(roots)
-    if not drives:
-        raise CliError(f"no *.csv drives in {', '.join(args.paths)}")
-    vehicles = [Path(v) for v in args.vehicle] if args.vehicle else default_vehicle_paths()
-    for v in vehicles:
-        _vehicle(str(v))  # a bad vehicle file is the user's: one line, exit 2
-    out = _out_dir(args)
-    val = run_validation(
-        drives,
-        vehicles,
-        roots=roots,
-        dp_soe_res=args.dp_resolution,
-        jobs=args.jobs,
-        progress=_validate_bar(len(drives) * len(vehicles)),
-    )
-    md = markdown(val)
-    if out is not None:
-        from hev_em.sim.run import write_text_atomic
-
-        write_text_atomic(out / "validate.md", md)
-        write_text_atomic(out / "result.json", json.dumps(_finite(val.to_json()), indent=2) + "\n")
-        plot_validation(val, out / "validate.png")
+    try:
+        val, md = validate_command(
+            args.paths, args.vehicle, _out_dir(args), args.jobs, args.dp_resolution
+        )
+    except ValidateError as exc:
+        raise CliError(str(exc)) from None
     _emit(args, val.to_json(), md)
     return 0 if any(r["error"] is None for r in val.rows) else 1
-
-
-def _validate_bar(total: int) -> Callable[[int], None] | None:
-    """A tqdm bar on stderr, one tick per drive x vehicle (closed at exit)."""
-    try:
-        from tqdm import tqdm
-    except ImportError:  # pinned; a bare checkout still runs
-        return None
-    import atexit
-
-    bar = tqdm(total=total, desc="validate", unit="run", file=sys.stderr, leave=False)
-    atexit.register(bar.close)
-    return bar.update
 
 
 # -- the parser --------------------------------------------------------------------------------
@@ -449,21 +406,11 @@ def _add_validate(sub: Any) -> None:
     p = sub.add_parser("validate", help=text, description=text)
     p.set_defaults(func=cmd_validate)
     p.add_argument("paths", nargs="+", metavar="DIR|CSV", help="drives: CSV files, directories")
-    p.add_argument(
-        "--vehicle",
-        action="append",
-        metavar="YAML",
-        help="a vehicle (repeatable; default: the three in config/)",
-    )
+    p.add_argument("--vehicle", action="append", metavar="YAML", help="repeatable (default: all 3)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--out", metavar="DIR", help="write validate.md, result.json, validate.png")
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
-    p.add_argument(
-        "--dp-resolution",
-        type=_positive_float,
-        default=5e-4,
-        help="DP SOE grid step as a fraction (default 5e-4; coarser on very long drives)",
-    )
+    p.add_argument("--dp-resolution", type=_positive_float, default=5e-4, help="DP SOE step")
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -12,8 +12,10 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable, Iterable, Sequence
+import sys
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -32,6 +34,10 @@ MAX_NODE_STAGES = 3e7
 
 #: The vehicles validated by default (config/).
 DEFAULT_VEHICLES = ("p_hev_midsize.yaml", "s_hev.yaml", "sp_hev.yaml")
+
+
+class ValidateError(ValueError):
+    """A bad argument of a validation (a path, a count): the user's to fix, in one line."""
 
 
 def default_vehicle_paths() -> list[Path]:
@@ -242,6 +248,73 @@ def markdown(val: Validation) -> str:
             f"{_f(s['share_within_0p02'], '.0%')} | {s['in_window']}/{s['judged']} |"
         )
     return head + "\n".join(lines) + "\n" + "\n".join(summ) + "\n"
+
+
+def validate_command(
+    paths: Sequence[str],
+    vehicles: Sequence[str] | None,
+    out: Path | None,
+    jobs: int | None,
+    dp_soe_res: float,
+) -> tuple[Validation, str]:
+    """`hev-em validate`: check the arguments, run with a tqdm bar on stderr, write the
+    files to `out` (validate.md, result.json, validate.png); the result and its markdown."""
+    import json
+
+    from hev_em.model.params import load_vehicle
+    from hev_em.sim.run import write_text_atomic
+
+    if jobs is not None and jobs < 1:
+        raise ValidateError(f"--jobs {jobs}: must be at least 1")
+    if not 0.0 < dp_soe_res < 0.1:
+        raise ValidateError(f"--dp-resolution {dp_soe_res}: must lie in (0, 0.1)")
+    roots = [Path(p) for p in paths]
+    for p in roots:
+        if not p.exists():
+            raise ValidateError(f"{p}: no such file or directory")
+    drives = collect_drives(roots)
+    if not drives:
+        raise ValidateError(f"no *.csv drives in {', '.join(paths)}")
+    veh = [Path(v) for v in vehicles] if vehicles else default_vehicle_paths()
+    for v in veh:
+        load_vehicle(v)  # a bad vehicle file: ConfigError, one line, before any run
+    with _bar(len(drives) * len(veh)) as tick:
+        val = run_validation(
+            drives, veh, roots=roots, dp_soe_res=dp_soe_res, jobs=jobs, progress=tick
+        )
+    md = markdown(val)
+    if out is not None:
+        write_text_atomic(out / "validate.md", md)
+        text = json.dumps(_json_safe(val.to_json()), indent=2) + "\n"
+        write_text_atomic(out / "result.json", text)
+        plot_validation(val, out / "validate.png")
+    return val, md
+
+
+def _json_safe(obj: Any) -> Any:
+    """JSON has no NaN: null instead."""
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_json_safe(v) for v in obj]
+    return obj
+
+
+@contextmanager
+def _bar(total: int) -> Iterator[Callable[[int], None] | None]:
+    """A tqdm bar on stderr, one tick per drive x vehicle."""
+    try:
+        from tqdm import tqdm
+    except ImportError:  # pinned; a bare checkout still runs
+        yield None
+        return
+    bar = tqdm(total=total, desc="validate", unit="run", file=sys.stderr, leave=False)
+    try:
+        yield bar.update
+    finally:
+        bar.close()
 
 
 def plot_validation(val: Validation, path: Path) -> Path:
