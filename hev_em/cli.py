@@ -1,6 +1,6 @@
 """The ``hev-em`` command line (also ``python -m hev_em``).
 
-Subcommands: cycles, simulate, table3, dp, compare, fuelmap. Each prints a
+Subcommands: cycles, simulate, table3, dp, compare, fuelmap, validate. Each prints a
 human summary, or one JSON object with ``--json``; ``--out DIR`` writes
 result.json, timeseries.csv and plots. A user mistake (bad cycle, vehicle
 file, argument) is one line on stderr and exit code 2, never a traceback.
@@ -189,7 +189,7 @@ def cmd_table3(args: argparse.Namespace) -> int:
     if not args.no_dp:
         dp_run = _dp_run(model, demand, args.dp_resolution)
         if dp_run is not None:
-            rows.insert(1, SimRow("Sim2", "dynamic programming (benchmark)", dp_run, 0.0))
+            rows.insert(1, SimRow("Sim2", "dynamic programming (benchmark)", dp_run, None))
     base_fuel = rows[0].run.fuel_g
     table = [r.as_dict(base_fuel) for r in rows]
     md = table3_markdown(table)
@@ -213,7 +213,16 @@ def cmd_table3(args: argparse.Namespace) -> int:
 def _dp_run(model: Any, demand: Any, resolution: float) -> Any:
     from hev_em.dp import solve_dp
 
-    return solve_dp(model, demand, resolution, progress=False).to_run()
+    result = solve_dp(model, demand, resolution, progress=False, relax=True)
+    _warn_violations(result.violations, demand.cycle_name)
+    return result.to_run()
+
+
+def _warn_violations(violations: list[dict[str, Any]], what: str) -> None:
+    """One line on stderr when the DP's best run breaks a constraint (the JSON has them all)."""
+    if violations:
+        text = "; ".join(v["message"] for v in violations)
+        print(f"hev-em: warning: DP on {what}: {text}", file=sys.stderr)
 
 
 def cmd_dp(args: argparse.Namespace) -> int:
@@ -229,9 +238,11 @@ def cmd_dp(args: argparse.Namespace) -> int:
             args.resolution,
             progress=not args.json,
             terminal="equal" if args.end == "eq" else "at_least",
+            relax=True,
         )
     except DpInfeasibleError as exc:
         raise CliError(str(exc)) from None
+    _warn_violations(result.violations, demand.cycle_name)
     run = result.to_run()
     summary = run.summary()
     out = _out_dir(args)
@@ -292,6 +303,20 @@ def cmd_compare(args: argparse.Namespace) -> int:
         write_text_atomic(out / "result.json", json.dumps(_finite(obj), indent=2) + "\n")
     _emit(args, obj, text)
     return 0
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    """Baseline, PI and DP over a corpus (hev_em.analysis.validate); exit 1 if nothing ran."""
+    from hev_em.analysis.validate import ValidateError, validate_command
+
+    try:
+        val, md = validate_command(
+            args.paths, args.vehicle, _out_dir(args), args.jobs, args.dp_resolution
+        )
+    except ValidateError as exc:
+        raise CliError(str(exc)) from None
+    _emit(args, val.to_json(), md)
+    return 0 if any(r["error"] is None for r in val.rows) else 1
 
 
 # -- the parser --------------------------------------------------------------------------------
@@ -377,7 +402,20 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("compare", cmd_compare, "fuel of a recorded run against DP on its demand", cycle=False)
     p.add_argument("bag", metavar="BAG", help="an MCAP file or rosbag2 directory")
     p.add_argument("--vehicle", metavar="YAML", help="vehicle parameters of the run")
+    _add_validate(sub)
     return parser
+
+
+def _add_validate(sub: Any) -> None:
+    text = "baseline, PI lambda and DP over a corpus of drives, per vehicle"
+    p = sub.add_parser("validate", help=text, description=text)
+    p.set_defaults(func=cmd_validate)
+    p.add_argument("paths", nargs="+", metavar="DIR|CSV", help="drives: CSV files, directories")
+    p.add_argument("--vehicle", action="append", metavar="YAML", help="repeatable (default: all 3)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--out", metavar="DIR", help="write validate.md, result.json, validate.png")
+    p.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
+    p.add_argument("--dp-resolution", type=_positive_float, default=5e-4, help="DP SOE step")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
