@@ -18,7 +18,7 @@ from hev_em.cycles import Cycle
 from hev_em.cycles import load_cycle as _load_cycle
 from hev_em.dp import DEFAULT_SOE_RES, DpResult
 from hev_em.dp import solve_dp as _solve_dp
-from hev_em.dp.solve import Terminal
+from hev_em.dp.result import Terminal
 from hev_em.model.demand import demand_series
 from hev_em.model.factory import make_topology
 from hev_em.model.params import VehicleParams, default_vehicle_path

@@ -27,13 +27,14 @@ import numpy as np
 from hev_em.dp.backward import DpInfeasibleError, solve_backward, stage_moves
 from hev_em.dp.forward import DpPolicy
 from hev_em.dp.grid import Grid, make_grid
-from hev_em.dp.solve import (
-    AUTO_FLOAT64_MAX_BYTES,
-    AUTO_PROGRESS_MIN,
+from hev_em.dp.result import (
     DpResult,
     Store,
     Terminal,
-    _progress_bar,
+    progress_bar,
+    show_progress,
+    start_and_reference,
+    value_dtype,
 )
 from hev_em.dp.stages import Stage, build_stages
 from hev_em.model.demand import DemandSeries
@@ -143,18 +144,9 @@ def solve_relaxed(
     progress: bool | None,
 ) -> DpResult:
     """solve_dp(relax=True): see the module doc."""
-    import sys
-
     t_start = time.perf_counter()
-    v = model.vehicle
     bat0 = model.battery
-    soe0 = v.battery.soe0 if soe0 is None else soe0
-    soe_ref = v.strategy.soe_ref if soe_ref is None else soe_ref
-    for name, s in (("soe0", soe0), ("soe_ref", soe_ref)):
-        if not bat0.soe_min <= s <= bat0.soe_max:
-            raise DpInfeasibleError(
-                f"{name} = {s} lies outside the SOE window [{bat0.soe_min}, {bat0.soe_max}]"
-            )
+    soe0, soe_ref = start_and_reference(model, soe0, soe_ref)
     e_cap = bat0.e_cap_j
     e0 = soe0 * e_cap
     last_error = ""
@@ -170,11 +162,7 @@ def solve_relaxed(
         i0 = round(grid.position(0, e0))
         n = len(stages)
         size = (n + 1) * grid.n_nodes
-        if store == "auto":
-            big = size * 8 > AUTO_FLOAT64_MAX_BYTES
-            dtype: type[np.floating] = np.float32 if big else np.float64
-        else:
-            dtype = np.float64 if store == "float64" else np.float32
+        dtype = value_dtype(store, size)
         try:
             candidates = _terminal_candidates(stages, grid, i0, terminal == "at_least")
         except DpInfeasibleError as exc:  # the window cannot be kept: widen it
@@ -187,13 +175,9 @@ def solve_relaxed(
                 if j == grid.i_ref
                 else make_grid(stages, bat.e_min_j, bat.e_max_j, e_end, e0, de)
             )
-            show = (
-                (size >= AUTO_PROGRESS_MIN and sys.stderr.isatty())
-                if progress is None
-                else progress
-            )
+            show = show_progress(size, progress)
             try:
-                with _progress_bar(2 * n, show, f"DP {demand.cycle_name}") as tick:
+                with progress_bar(2 * n, show, f"DP {demand.cycle_name}") as tick:
                     bw = solve_backward(stages, g, i0, terminal == "at_least", dtype, tick)
                     t_back = time.perf_counter()
                     policy = DpPolicy(m, stages, bw, modes, tick, serve_beyond=True)

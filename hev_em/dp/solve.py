@@ -9,104 +9,28 @@ the true model.
 
 from __future__ import annotations
 
-import sys
 import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
-from dataclasses import dataclass, field, replace
-from typing import Any, Literal
 
-import numpy as np
-
-from hev_em.dp.backward import Backward, DpInfeasibleError, solve_backward
+from hev_em.dp.backward import DpInfeasibleError, solve_backward
 from hev_em.dp.forward import DpPolicy
-from hev_em.dp.grid import Grid, make_grid
+from hev_em.dp.grid import make_grid
+from hev_em.dp.relax import solve_relaxed
+from hev_em.dp.result import (
+    DEFAULT_SOE_RES,
+    DpResult,
+    Store,
+    Terminal,
+    progress_bar,
+    show_progress,
+    start_and_reference,
+    value_dtype,
+)
 from hev_em.dp.stages import Stage, build_stages
 from hev_em.model.demand import DemandSeries
 from hev_em.model.topology import Topology
 from hev_em.sim.run import Run
 from hev_em.sim.simulate import simulate
 from hev_em.strategy.modes import ModeSet
-
-Terminal = Literal["equal", "at_least"]
-Store = Literal["auto", "float64", "float32"]
-
-#: Default SOE resolution: 0.005 % of E_cap per grid step.
-DEFAULT_SOE_RES = 5e-5
-
-#: "auto" keeps V in float64 up to this size, beyond it float32 relative to each stage's
-#: minimum (~1e-5 g resolution; the forward pass re-evaluates every fuel in float64).
-AUTO_FLOAT64_MAX_BYTES = 32 * 2**20
-
-#: Problems with more node-stages than this get a progress bar when progress=None.
-AUTO_PROGRESS_MIN = 5e7
-
-
-@dataclass
-class DpResult:
-    """The DP optimum: the physical run of its policy, and what the DP itself found."""
-
-    run: Run  # the forward run through the true model (all signals)
-    value_g: float  # optimum of the discretised problem (backward pass)
-    grid: Grid
-    soe_res: float  # grid step as a fraction of E_cap
-    terminal: Terminal
-    wall_s: dict[str, float] = field(default_factory=dict)  # stages, backward, forward, total
-    backward: Backward | None = None  # value function (kept only if asked for)
-    #: What the run breaks (relax=True only): SOE window, end constraint; [] when none.
-    violations: list[dict[str, Any]] = field(default_factory=list)
-    #: relax=True: the window and end SOE the returned run was solved for.
-    relaxed: dict[str, Any] | None = None
-
-    @property
-    def fuel_g(self) -> float:
-        """Fuel of the optimal policy run through the true model."""
-        return self.run.fuel_g
-
-    @property
-    def e_s_end_j(self) -> float:
-        return self.run.e_s_end_j
-
-    @property
-    def soe_end(self) -> float:
-        return self.run.e_s_end_j / self.run.e_cap_j
-
-    @property
-    def soe(self) -> np.ndarray:
-        """SOE after each step (for the Fig.-5 plot); t_s in run['t_s']."""
-        return self.run["soe"]
-
-    def grid_info(self) -> dict[str, Any]:
-        g = self.grid
-        return {
-            "soe_res": self.soe_res,
-            "step_j": g.de_j,
-            "n_nodes": g.n_nodes,
-            "soe_min": g.e_min_j / self.run.e_cap_j,
-            "soe_max": g.e_max_j / self.run.e_cap_j,
-            "soe_ref": g.e_ref_j / self.run.e_cap_j,
-            "n_stages": g.n_stages,
-        }
-
-    def extra(self) -> dict[str, Any]:
-        """What result.json adds for a DP run (Run.summary merges it)."""
-        return {
-            "grid": self.grid_info(),
-            "terminal": self.terminal,
-            "dp_value_g": self.value_g,
-            "wall_s": self.wall_s.get("total", float("nan")),
-            "wall_s_parts": dict(self.wall_s),
-            **({} if self.relaxed is None else {"violations": self.violations}),
-            **({} if self.relaxed is None else {"relaxed": self.relaxed}),
-        }
-
-    def to_run(self) -> Run:
-        """The forward run with the DP's figures in `extra` (result.json, timeseries.csv)."""
-        return replace(self.run, extra={**self.run.extra, **self.extra()})
-
-    def summary(self) -> dict[str, Any]:
-        """result.json of the DP (fuel_g, soe_end, grid, wall_s, ...)."""
-        return self.to_run().summary()
 
 
 def solve_dp(
@@ -132,8 +56,6 @@ def solve_dp(
     `violations` say what the returned run breaks, where and by how much.
     """
     if relax:
-        from hev_em.dp.relax import solve_relaxed
-
         return solve_relaxed(
             model,
             demand,
@@ -150,15 +72,8 @@ def solve_dp(
     if not 0.0 < soe_res < 1.0:
         raise ValueError(f"soe_res must lie in (0, 1), got {soe_res}")
     t_start = time.perf_counter()
-    v = model.vehicle
     bat = model.battery
-    soe0 = v.battery.soe0 if soe0 is None else soe0
-    soe_ref = v.strategy.soe_ref if soe_ref is None else soe_ref
-    for name, s in (("soe0", soe0), ("soe_ref", soe_ref)):
-        if not bat.soe_min <= s <= bat.soe_max:
-            raise DpInfeasibleError(
-                f"{name} = {s} lies outside the SOE window [{bat.soe_min}, {bat.soe_max}]"
-            )
+    soe0, soe_ref = start_and_reference(model, soe0, soe_ref)
     stages = build_stages(model, demand, modes)
     t_stages = time.perf_counter()
     e0 = soe0 * bat.e_cap_j
@@ -168,12 +83,9 @@ def solve_dp(
     i0 = round(grid.position(0, e0))
     n = len(stages)
     size = (n + 1) * grid.n_nodes
-    if store == "auto":
-        dtype: type[np.floating] = np.float64 if size * 8 <= AUTO_FLOAT64_MAX_BYTES else np.float32
-    else:
-        dtype = np.float64 if store == "float64" else np.float32
-    show = (size >= AUTO_PROGRESS_MIN and sys.stderr.isatty()) if progress is None else progress
-    with _progress_bar(2 * n, show, f"DP {demand.cycle_name}") as tick:
+    dtype = value_dtype(store, size)
+    show = show_progress(size, progress)
+    with progress_bar(2 * n, show, f"DP {demand.cycle_name}") as tick:
         bw = solve_backward(stages, grid, i0, terminal == "at_least", dtype, tick)
         t_back = time.perf_counter()
         policy = DpPolicy(model, stages, bw, modes, tick)
@@ -191,33 +103,6 @@ def solve_dp(
 def _forward_run(model: Topology, demand: DemandSeries, policy: DpPolicy, e0: float) -> Run:
 
     return simulate(model, demand, policy, soe0=e0 / model.battery.e_cap_j)
-
-
-@contextmanager
-def _progress_bar(total: int, show: bool, desc: str) -> Iterator[Callable[[int], None] | None]:
-    """A tqdm bar ticked once per stage (backward, then forward), or nothing."""
-    if not show:
-        yield None
-        return
-    try:
-        from tqdm import tqdm
-    except ImportError:  # tqdm is a pinned dependency; a bare checkout still runs
-        yield None
-        return
-    bar = tqdm(total=total, desc=desc, unit="stage", mininterval=0.5, leave=False)
-    count = [0]
-    chunk = max(1, total // 200)
-
-    def tick(_k: int) -> None:
-        count[0] += 1
-        if count[0] % chunk == 0:
-            bar.update(chunk)
-
-    try:
-        yield tick
-    finally:
-        bar.update(count[0] - bar.n)
-        bar.close()
 
 
 __all__ = [
