@@ -12,7 +12,8 @@ from typing import Protocol
 from hev_em.model.demand import Demand
 from hev_em.model.topology import Topology
 from hev_em.strategy.ecms import Decision, EcmsLaw
-from hev_em.strategy.lambda_control import ConstantLambda, PiLambda
+from hev_em.strategy.horizon import HorizonLambda
+from hev_em.strategy.lambda_control import AdaptivePiLambda, ConstantLambda, PiLambda
 from hev_em.strategy.modes import Mode, ModeSet
 
 
@@ -63,7 +64,10 @@ class EcmsStrategy:
     """The law (61) with a constant or PI-adapted lambda."""
 
     def __init__(
-        self, plant: Topology, lam: ConstantLambda | PiLambda, modes: ModeSet | None = None
+        self,
+        plant: Topology,
+        lam: ConstantLambda | PiLambda,
+        modes: ModeSet | None = None,
     ) -> None:
         self.plant = plant
         self.law = EcmsLaw(plant, modes)
@@ -82,6 +86,49 @@ class EcmsStrategy:
         self.lam.reset()
 
 
+class AdaptiveEcmsStrategy:
+    """ecms-api: the law (61) with the adaptive PI (A1)-(A6) around the horizon estimate
+    lambda_hat (A7) (docs/lambda_adaptation.md)."""
+
+    name = "ecms-api"
+
+    def __init__(
+        self,
+        plant: Topology,
+        loop: AdaptivePiLambda,
+        horizon: HorizonLambda,
+        modes: ModeSet | None = None,
+    ) -> None:
+        self.plant = plant
+        self.law = EcmsLaw(plant, modes)
+        self.lam = loop
+        self.horizon = horizon
+        horizon.law = self.law  # the estimate sees the same mode set as the law
+
+    def step(self, d: Demand, e_s_j: float) -> Command:
+        soe = self.plant.battery.soe(e_s_j)
+        lam = self.lam.update(soe, d.dt_s, d.speed_mps, d.grade, self.horizon.estimate_gpj())
+        dec: Decision = self.law.decide(d, e_s_j, lam)
+        self.horizon.observe(d, e_s_j)
+        a1, a2 = (dec.actuators.p_em1_w, dec.actuators.p_em2_w) if dec.actuators else (0.0, 0.0)
+        return Command(
+            d.step, dec.engine_on, dec.p_em_w, dec.p_s_w, lam, dec.mode, dec.cost_gps, a1, a2
+        )
+
+    def reset(self) -> None:
+        self.lam.reset()
+        self.horizon.reset()
+
+
+def adaptive_strategy_from_config(
+    plant: Topology, modes: ModeSet | None = None
+) -> AdaptiveEcmsStrategy:
+    """ecms-api with the settings of the vehicle's strategy section."""
+    st = plant.vehicle.strategy
+    horizon = HorizonLambda(EcmsLaw(plant, modes), st.lambda0_gpj, st.api_horizon_s, st.api_prior_s)
+    return AdaptiveEcmsStrategy(plant, adaptive_lambda_from_config(plant), horizon, modes)
+
+
 def pi_lambda_from_config(plant: Topology) -> PiLambda:
     """The PI law (71) with the gains and limits of the vehicle's strategy section."""
     v = plant.vehicle
@@ -95,4 +142,30 @@ def pi_lambda_from_config(plant: Topology) -> PiLambda:
         st.lambda_min_gpj,
         st.lambda_max_gpj,
         kin,
+    )
+
+
+def adaptive_lambda_from_config(plant: Topology) -> AdaptivePiLambda:
+    """The SOE loop (A1)-(A6) from the vehicle's strategy section, its pack and chassis.
+
+    K_P = T_b / tau with T_b = E_cap / P_b,max (A5): the same tau serves every car.
+    """
+    v = plant.vehicle
+    st, bat = v.strategy, v.battery
+    return AdaptivePiLambda(
+        lambda0_gpj=st.lambda0_gpj,
+        soe_ref=st.soe_ref,
+        soe_lo=min(bat.soe_min + st.api_guard, st.soe_ref),
+        soe_hi=max(bat.soe_max - st.api_guard, st.soe_ref),
+        lambda_min_gpj=st.lambda_min_gpj,
+        lambda_max_gpj=st.lambda_max_gpj,
+        e_cap_j=bat.e_cap_j,
+        k_p=bat.e_cap_j / bat.p_b_max_w / st.api_tau_s,
+        t_i_s=st.api_ti_s,
+        i_max=st.api_i_max,
+        share_mass_kg=st.api_mech_share * v.chassis.mass_kg,
+        p_b_max_w=bat.p_b_max_w,
+        decel_mps2=st.api_decel_mps2,
+        g_mps2=v.chassis.g_mps2,
+        height_tau_s=st.api_height_tau_s,
     )

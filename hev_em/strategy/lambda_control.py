@@ -73,3 +73,92 @@ class PiLambda:
         elif k_i_gpjs > 0.0:
             self.integral_s = 0.0
         self.k_p_gpj, self.k_i_gpjs = k_p_gpj, k_i_gpjs
+
+
+@dataclass
+class AdaptivePiLambda:
+    """The SOE loop of `ecms-api` (docs/lambda_adaptation.md, eq. (A1)-(A6)).
+
+    Beside the paper's (71) it changes three things, each for a reason a new drive needs:
+    the reference accounts for the mechanical energy braking will give back (A1)-(A3); the
+    PI trims the horizon estimate lambda_hat (A7) instead of a fixed lambda0, with a gain
+    set by a time constant made dimensionless by the pack's T_b = E_cap / P_b,max (A5), so
+    one setting fits every car; and the integral is clamped (A6) so a long climb or a full
+    pack cannot wind it up.
+    """
+
+    lambda0_gpj: float
+    soe_ref: float
+    soe_lo: float  # reference floor, soe_min + guard
+    soe_hi: float  # reference ceiling, soe_max - guard
+    lambda_min_gpj: float
+    lambda_max_gpj: float
+    e_cap_j: float
+    k_p: float  # (A5): d(lambda/lambda_hat) per unit SOE error, = T_b / tau
+    t_i_s: float  # (A5): integral time; 0 = no integral
+    i_max: float  # (A6): |I / t_i| <= i_max, unit SOE
+    share_mass_kg: float  # (A1): s * m, the mass whose mechanical energy comes back
+    p_b_max_w: float  # (A1): regeneration cannot charge faster than the pack takes
+    decel_mps2: float  # (A1): deceleration of a typical stop
+    g_mps2: float
+    height_tau_s: float  # (A2): the valley follows the road up with this time constant
+    height_m: float = 0.0  # h_k from grade and speed, relative to the start
+    valley_m: float = 0.0  # h_v,k: the low point the road is expected to come back to
+    integral_s: float = 0.0  # I_k, unit SOE * s
+
+    def reference(self, speed_mps: float) -> float:
+        """(A3): SOE_ref lowered by the mechanical energy that regeneration may return."""
+        e_rec_j = self.kinetic_return_j(speed_mps) + self.share_mass_kg * self.g_mps2 * (
+            self.height_m - self.valley_m
+        )
+        return min(max(self.soe_ref - e_rec_j / self.e_cap_j, self.soe_lo), self.soe_hi)
+
+    def kinetic_return_j(self, speed_mps: float) -> float:
+        """(A1): what a stop from speed_mps at decel_mps2 returns, capped at P_b,max.
+
+        Braking power s m a u falls with the speed u; above u* = P_b,max / (s m a) the pack
+        takes only P_b,max, for (v - u*) / a seconds.
+        """
+        if self.share_mass_kg <= 0.0:
+            return 0.0
+        u_star = self.p_b_max_w / (self.share_mass_kg * self.decel_mps2)
+        v = abs(speed_mps)
+        if v <= u_star:
+            return 0.5 * self.share_mass_kg * v * v
+        return (
+            0.5 * self.share_mass_kg * u_star * u_star
+            + self.p_b_max_w * (v - u_star) / self.decel_mps2
+        )
+
+    def update(
+        self,
+        soe: float,
+        dt_s: float,
+        speed_mps: float = 0.0,
+        grade: float = 0.0,
+        lambda_hat_gpj: float | None = None,
+    ) -> float:
+        """lambda_k (A4)-(A6) around lambda_hat (A7; lambda0 if None); then advances the
+        integrator, the height and the valley by one step."""
+        e = self.reference(speed_mps) - soe
+        i_term = self.integral_s / self.t_i_s if self.t_i_s > 0.0 else 0.0
+        base = self.lambda0_gpj if lambda_hat_gpj is None else lambda_hat_gpj
+        raw = base * (1.0 + self.k_p * (e + i_term))
+        lam = min(max(raw, self.lambda_min_gpj), self.lambda_max_gpj)
+        winding_up = (raw > self.lambda_max_gpj and e > 0.0) or (
+            raw < self.lambda_min_gpj and e < 0.0
+        )
+        if self.t_i_s > 0.0 and not winding_up:
+            lim = self.i_max * self.t_i_s
+            self.integral_s = min(max(self.integral_s + e * dt_s, -lim), lim)
+        # (A2): height from grade (rise/run) and speed; the valley follows it down at once
+        # and up with height_tau_s (0: never), so a climb's energy is expected back for
+        # about that long.
+        self.height_m += speed_mps * grade / (1.0 + grade * grade) ** 0.5 * dt_s
+        if self.height_tau_s > 0.0:
+            self.valley_m += (self.height_m - self.valley_m) * min(dt_s / self.height_tau_s, 1.0)
+        self.valley_m = min(self.valley_m, self.height_m)
+        return lam
+
+    def reset(self) -> None:
+        self.height_m = self.valley_m = self.integral_s = 0.0
