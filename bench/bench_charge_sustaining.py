@@ -234,13 +234,15 @@ def evaluate(
     n_jobs: int,
     overrides: dict[str, dict[str, float]] | None = None,
     log: Callable[[str], None] = print,
+    vehicles: Iterable[str] = VEHICLES,
 ) -> list[Row]:
     """DP (cached) and every strategy on every drive and vehicle."""
-    cache = fill_dp_cache([(v, d, soe_res) for v in VEHICLES for d in drives], n_jobs, log)
+    vehicles = list(vehicles)
+    cache = fill_dp_cache([(v, d, soe_res) for v in vehicles for d in drives], n_jobs, log)
     jobs = [
         (v, d, s, cache[_key(v, d, soe_res)], (overrides or {}).get(v))
         for s in strategies
-        for v in VEHICLES
+        for v in vehicles
         for d in drives
     ]
     # Longest first, so the pool does not end on one long drive.
@@ -256,24 +258,31 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--only-dp", action="store_true", help="fill the DP cache and stop")
     ap.add_argument("--json", type=Path, help="also write every row here")
+    ap.add_argument("--vehicles", default=",".join(VEHICLES), help="subset, comma-separated")
+    ap.add_argument(
+        "--max-duration-s", type=float, default=math.inf, help="leave out longer drives"
+    )
+    ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args()
     strategies = args.strategies.split(",")
     t0 = time.perf_counter()
-    drives = corpus_drives()
+    drives = [d for d in corpus_drives() if _cycle(d).time_s[-1] <= args.max_duration_s]
+    vehicles = args.vehicles.split(",")
     if args.only_dp:
         fill_dp_cache(
             [(v, d, args.soe_res) for v in VEHICLES for d in list(BUNDLED) + drives], args.jobs
         )
         return
-    ins = evaluate(list(BUNDLED), strategies, args.soe_res, args.jobs)
-    oos = evaluate(drives, strategies, args.soe_res, args.jobs)
+    ins = evaluate(list(BUNDLED), strategies, args.soe_res, args.jobs, vehicles=vehicles)
+    oos = evaluate(drives, strategies, args.soe_res, args.jobs, vehicles=vehicles)
     wall = time.perf_counter() - t0
     if args.json:
         args.json.write_text(json.dumps([asdict(r) for r in ins + oos], indent=1))
     text = (
         "# Charge sustaining: in-sample (tuning cycles) and out-of-sample (validation corpus)\n\n"
-        "`python bench/bench_charge_sustaining.py` "
-        f"(strategies {', '.join(strategies)}; DP at soe_res {args.soe_res:g}; {wall:.0f} s "
+        f"`python bench/bench_charge_sustaining.py --vehicles {args.vehicles}` "
+        f"(max duration {args.max_duration_s:g} s; strategies {', '.join(strategies)}; "
+        f"DP at soe_res {args.soe_res:g}; {wall:.0f} s "
         f"wall with {args.jobs} processes). Bands of issue 12: end SOE within {END_BAND} of "
         f"SOE_ref, SOE in the window throughout, SOE-corrected fuel within {GAP_BAND_PCT:g} % "
         "of DP's. A drive where DP finds no run ending at SOE_ref is counted, not judged.\n\n"
@@ -283,7 +292,7 @@ def main() -> None:
         "(validation/drives/real, synthetic)\n\n"
         f"{summary_table(summarise(oos))}\n\nMisses:\n\n{failures_table(oos)}\n"
     )
-    RESULTS.write_text(text)
+    args.out.write_text(text)
     print(text)
 
 

@@ -62,3 +62,11 @@ strategy:
   kinetic_share: 0.35     # SOE_ref lowered by 35 % of the kinetic energy (m v^2/2 / E_cap): what braking returns (extension of (71), 0 = off)
   lambda_min_gpj: 0.0
   lambda_max_gpj: 2.0e-4
+  # ecms-api, the adaptive PI (docs/lambda_adaptation.md (A1)-(A7)): one setting for all
+  # three cars, tuned on the six bundled cycles only (tools/tune_lambda.py, round 2)
+  api_tau_s: 100.0        # (A5) K_P = T_b / tau, T_b = E_cap / P_b,max
+  api_ti_s: 0.0           # (A5) no integral: the horizon estimate (A7) finds the drive's lambda
+  api_horizon_s: 1800.0   # (A7) T_h, forgetting time of the charge-neutral lambda estimate
+  api_mech_share: 0.35    # (A1)-(A2) share of m v^2/2 and m g h that comes back (physics, not tuned)
+  api_decel_mps2: 1.0     # (A1) deceleration of a typical stop
+  api_height_tau_s: 900.0 # (A2) a climb's energy is expected back for ~15 min

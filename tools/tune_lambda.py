@@ -33,11 +33,22 @@ sys.path.insert(0, str(ROOT / "bench"))
 
 import bench_charge_sustaining as bcs  # noqa: E402
 
-GRID: dict[str, tuple[float, ...]] = {
-    "api_tau_s": (75.0, 150.0, 300.0),
-    "api_ti_s": (0.0, 600.0),
-    "api_horizon_s": (300.0, 900.0),
-    "api_mech_share": (0.35,),
+#: Round 1 (12 settings): tau in (75, 150, 300), t_i in (0, 600), T_h in (300, 900); J fell
+#: with tau to 75 s and was lower without the integral and at T_h 900 s. Round 2 refines
+#: there (`--round 2`, the default).
+ROUNDS: dict[int, dict[str, tuple[float, ...]]] = {
+    1: {
+        "api_tau_s": (75.0, 150.0, 300.0),
+        "api_ti_s": (0.0, 600.0),
+        "api_horizon_s": (300.0, 900.0),
+        "api_mech_share": (0.35,),
+    },
+    2: {
+        "api_tau_s": (50.0, 75.0, 100.0, 120.0),
+        "api_ti_s": (0.0,),
+        "api_horizon_s": (900.0, 1800.0),
+        "api_mech_share": (0.35,),
+    },
 }
 
 
@@ -58,14 +69,17 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--soe-res", type=float, default=5e-4)
-    ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results" / "tune_lambda.md")
+    ap.add_argument("--round", type=int, default=2, choices=sorted(ROUNDS))
+    ap.add_argument("--out", type=Path)
     args = ap.parse_args()
+    grid = ROUNDS[args.round]
+    out = args.out or ROOT / "bench" / "results" / f"tune_lambda_round{args.round}.md"
     t0 = time.perf_counter()
     cycles = list(bcs.BUNDLED)
     cache = bcs.fill_dp_cache(
         [(v, c, args.soe_res) for v in bcs.VEHICLES for c in cycles], args.jobs
     )
-    sets = [dict(zip(GRID, vals, strict=True)) for vals in itertools.product(*GRID.values())]
+    sets = [dict(zip(grid, vals, strict=True)) for vals in itertools.product(*grid.values())]
     jobs: list[Any] = [
         (v, c, "ecms-api", cache[bcs._key(v, c, args.soe_res)], s)
         for s in sets
@@ -84,8 +98,9 @@ def main() -> None:
         results.append((j, mean_gap, worst_end, worst_gap, s))
     results.sort(key=lambda x: (x[0], x[1]))
     lines = [
-        "# Tuning of ecms-api on the six bundled cycles (in-sample only)\n",
-        f"`python tools/tune_lambda.py`: {len(sets)} settings x {n} cycle-car runs, "
+        f"# Tuning of ecms-api on the six bundled cycles (in-sample only), round {args.round}\n",
+        f"`python tools/tune_lambda.py --round {args.round}`: "
+        f"{len(sets)} settings x {n} cycle-car runs, "
         f"DP at soe_res {args.soe_res:g}, {time.perf_counter() - t0:.0f} s wall. "
         "J = worst of |end SOE error| / 0.02 and gap / 1 % (lower is better).\n",
         "| rank | tau s | t_i s | T_h s | J | worst end-SOE error | worst gap % | mean gap % |",
@@ -103,7 +118,7 @@ def main() -> None:
         gap = "DP infeasible" if r.gap_pct is None else f"{r.gap_pct:.2f} %"
         lines.append(f"- {r.vehicle} {r.drive}: SOE end {r.soe_end:.4f}, gap {gap}")
     text = "\n".join(lines) + "\n"
-    args.out.write_text(text)
+    out.write_text(text)
     print("\n".join(lines[:20]))
 
 

@@ -172,13 +172,13 @@ class StrategyParams(_Strict):
     lambda_max_gpj: float = Field(default=2.0e-4, gt=0.0, lt=1e-3)
     # The adaptive PI of `ecms-api` (docs/lambda_adaptation.md, (A1)-(A7)); times in s and
     # shares, one setting for every car (the horizon map (A7) supplies each car's gain).
-    api_tau_s: float = Field(default=150.0, gt=0.0, lt=1e5)  # (A5) K_P = T_b / tau
-    api_ti_s: float = Field(default=600.0, ge=0.0, lt=1e6)  # (A5) integral time, 0 = P only
+    api_tau_s: float = Field(default=100.0, gt=0.0, lt=1e5)  # (A5) K_P = T_b / tau
+    api_ti_s: float = Field(default=0.0, ge=0.0, lt=1e6)  # (A5) integral time, 0 = P only
     api_i_max: float = Field(default=0.05, ge=0.0, le=1.0)  # (A6) integral clamp, unit SOE
     api_mech_share: float = Field(default=0.35, ge=0.0, le=1.0)  # (A1) share of m v^2/2 + m g h
     api_decel_mps2: float = Field(default=1.0, gt=0.0, lt=10.0)  # (A1) deceleration of a stop
     api_height_tau_s: float = Field(default=900.0, ge=0.0, lt=1e6)  # (A2) 0 = never forget
-    api_horizon_s: float = Field(default=600.0, gt=0.0, lt=1e6)  # (A7) T_h, forgetting time
+    api_horizon_s: float = Field(default=1800.0, gt=0.0, lt=1e6)  # (A7) T_h, forgetting time
     api_prior_s: float = Field(default=120.0, gt=0.0, lt=1e6)  # (A7) T_0, weight of lambda0
     api_guard: float = Field(default=0.05, ge=0.0, lt=0.5)  # (A3) reference kept this far inside
 

@@ -24,3 +24,19 @@ def test_pi_lambda_is_charge_sustaining(car: str, profile: Profile, cycle: str) 
     assert abs(s["soe_end"] - soe_ref) <= CS_BAND, s["soe_end"]
     assert np.max(np.abs(r["soe"] - soe_ref)) <= profile.pi_wander  # it wanders, near SOE_ref
     assert s["fallback_steps"] == 0 and s["clamped_steps"] == 0
+
+
+#: ecms-api's end-SOE band per car on the two in-sample cycles below, as tuned
+#: (bench/results/tune_lambda_round2.md): the P-HEV misses 0.02 on NEDC (0.023), a limit
+#: stated in docs/lambda_adaptation.md; the others hold CS_BAND.
+API_BAND = {"p_hev": 0.025, "s_hev": CS_BAND, "sp_hev": CS_BAND}
+
+
+@pytest.mark.parametrize("cycle", ["nedc", "udds"])
+def test_adaptive_pi_lambda_is_charge_sustaining(car: str, cycle: str) -> None:
+    """ecms-api (docs/lambda_adaptation.md): near SOE_ref at the end, inside the window."""
+    r = car_run(car, cycle, "ecms-api")
+    model = car_model(car)
+    assert abs(r["soe"][-1] - model.vehicle.strategy.soe_ref) <= API_BAND[car]
+    assert model.battery.soe_min <= r["soe"].min() and r["soe"].max() <= model.battery.soe_max
+    assert r.summary()["fallback_steps"] == 0
