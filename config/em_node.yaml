@@ -5,7 +5,7 @@
 em_node:
   ros__parameters:
     vehicle: ""                   # vehicle YAML file; '' = the bundled config/p_hev_midsize.yaml
-    strategy: "ecms-pi"           # the energy-management law; baseline | ecms | ecms-pi
+    strategy: "ecms-pi"           # the energy-management law; baseline | ecms | ecms-pi | ecms-api
     lambda_gpj: 7.0e-5            # constant lambda of 'ecms' [g/J]; 0..0.001; default: the vehicle's strategy.lambda0_gpj
     modes: "all"                  # modes the law may use: all | none | a list such as 'MA,C'
     k_p_gpj: 0.0002               # PI gain K_P of ecms-pi [g/J per unit SOE error]; 0..0.01; default: the vehicle's strategy.k_p_gpj; settable at run time

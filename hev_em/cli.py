@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from hev_em import __version__
+from hev_em.strategy.factory import STRATEGIES
 
 
 class CliError(Exception):
@@ -355,7 +356,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     add("cycles", cmd_cycles, "list the bundled drive cycles", cycle=False)
     p = add("simulate", cmd_simulate, "run a strategy over a cycle (offline)")
-    p.add_argument("--strategy", default="ecms-pi", choices=("baseline", "ecms", "ecms-pi"))
+    p.add_argument("--strategy", default="ecms-pi", choices=STRATEGIES)
     p.add_argument(
         "--lambda",
         dest="lambda_gpj",
