@@ -24,18 +24,11 @@ from typing import Any
 
 import numpy as np
 
+from hev_em.dp import result
 from hev_em.dp.backward import DpInfeasibleError, solve_backward, stage_moves
 from hev_em.dp.forward import DpPolicy
 from hev_em.dp.grid import Grid, make_grid
-from hev_em.dp.result import (
-    DpResult,
-    Store,
-    Terminal,
-    progress_bar,
-    show_progress,
-    start_and_reference,
-    value_dtype,
-)
+from hev_em.dp.result import DpResult, Store, Terminal
 from hev_em.dp.stages import Stage, build_stages
 from hev_em.model.demand import DemandSeries
 from hev_em.model.factory import make_topology
@@ -146,7 +139,7 @@ def solve_relaxed(
     """solve_dp(relax=True): see the module doc."""
     t_start = time.perf_counter()
     bat0 = model.battery
-    soe0, soe_ref = start_and_reference(model, soe0, soe_ref)
+    soe0, soe_ref = result.start_and_reference(model, soe0, soe_ref)
     e_cap = bat0.e_cap_j
     e0 = soe0 * e_cap
     last_error = ""
@@ -162,7 +155,7 @@ def solve_relaxed(
         i0 = round(grid.position(0, e0))
         n = len(stages)
         size = (n + 1) * grid.n_nodes
-        dtype = value_dtype(store, size)
+        dtype = result.value_dtype(store, size)
         try:
             candidates = _terminal_candidates(stages, grid, i0, terminal == "at_least")
         except DpInfeasibleError as exc:  # the window cannot be kept: widen it
@@ -175,9 +168,9 @@ def solve_relaxed(
                 if j == grid.i_ref
                 else make_grid(stages, bat.e_min_j, bat.e_max_j, e_end, e0, de)
             )
-            show = show_progress(size, progress)
+            show = result.show_progress(size, progress)
             try:
-                with progress_bar(2 * n, show, f"DP {demand.cycle_name}") as tick:
+                with result.progress_bar(2 * n, show, f"DP {demand.cycle_name}") as tick:
                     bw = solve_backward(stages, g, i0, terminal == "at_least", dtype, tick)
                     t_back = time.perf_counter()
                     policy = DpPolicy(m, stages, bw, modes, tick, serve_beyond=True)

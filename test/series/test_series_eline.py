@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from topologies.cases import car_run
 
 from hev_em.model.convex import lower_hull
 from hev_em.model.engine_map import ELine, EngineMap, convex_fit
@@ -124,3 +125,16 @@ def test_map_below_the_grid_torque_holds_the_edge() -> None:
     assert np.allclose(e.fuel_gps[low], 0.3)
     with pytest.raises(ValueError, match="idle speed"):
         EngineMap(p, idle_speed_radps=50.0)
+
+
+@pytest.mark.parametrize("strategy", ["baseline", "ecms", "ecms-pi"])
+def test_engine_runs_on_the_eline_fit_every_step_of_nedc(strategy: str) -> None:
+    """No clutch; the engine at P_m >= 0 within the generator, burning the e-line fit."""
+    r = car_run("s_hev", "nedc", strategy)
+    scale = 1e-9 * 1e5  # W: 1e-9 of the largest powers involved
+    assert np.all(r["p_slip_w"] == 0.0)
+    on = r["engine_on"] == 1
+    assert np.all(r["p_m_w"][on] >= -scale)
+    assert np.all(r["p_m_w"][on] <= MODEL.p_gm_max_w + 1e-6)
+    fit = np.array([MODEL.fuel_rate_gps(float(p)) for p in r["p_m_w"][on]])
+    np.testing.assert_allclose(r["fuel_rate_gps"][on], fit, rtol=1e-12)
