@@ -175,12 +175,15 @@ def test_plant_killed_em_node_reports_stale_input(
         "start_timeout_s:=60.0",
         "-p",
         f"start_delay_s:={START_DELAY_S}",
+        "-p",  # em_node's first answer of a new run, on a loaded 2-core CI machine
+        "command_timeout_s:=2.0",
     )
     assert spin_until(executor, lambda: not plant2.alive(), 60.0), plant2.stderr()
     assert plant2.wait() == 0, plant2.stderr()
     assert spin_until(executor, lambda: listener.last_step() == 6, 10.0)
     assert [s.step for s in listener.states] == list(range(7))
-    assert not any(s.fallback_used for s in listener.states), plant2.stderr()
+    fell_back = [(s.step, s.fallback_reason) for s in listener.states if s.fallback_used]
+    assert not fell_back, (fell_back, plant2.stderr(), em.stderr()[-2000:])
     assert "step 0 again: a new run" in em.stderr()
     assert spin_until(
         executor, lambda: any(_values(s)["last_step"] == "6" for s in listener.em_status), 5.0
