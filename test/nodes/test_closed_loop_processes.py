@@ -39,7 +39,10 @@ def test_nedc_over_dds_equals_offline(
 
     em = processes("em_node", "-p", "strategy:=ecms-pi", "-p", "stale_timeout_s:=30.0")
     plant = processes(
-        "plant_sim_node", *ros_params(cycle="nedc", min_subscribers=2, start_timeout_s=30.0)
+        "plant_sim_node",
+        # start_delay_s: the listener's PlantState reader may match after its DriveDemand
+        # reader, which is what min_subscribers counts (README, "Limits measured")
+        *ros_params(cycle="nedc", min_subscribers=2, start_timeout_s=30.0, start_delay_s=1.0),
     )
     n = nedc_demand.n_steps
     assert spin_until(executor, lambda: plant.poll() is not None and (n - 1) in states, 120.0), (
