@@ -179,12 +179,7 @@ def solve_relaxed(
                 last_error = str(exc)
                 continue
             t_end = time.perf_counter()
-            wall = {
-                "stages": t_stages - t_start,
-                "backward": t_back - t_stages,
-                "forward": t_end - t_back,
-                "total": t_end - t_start,
-            }
+            wall = result.wall_parts(t_start, t_stages, t_back, t_end)
             relaxed = {
                 "soe_min": bat.soe_min,
                 "soe_max": bat.soe_max,

@@ -112,6 +112,16 @@ def start_and_reference(
     return soe0, soe_ref
 
 
+def wall_parts(t_start: float, t_stages: float, t_back: float, t_end: float) -> dict[str, float]:
+    """DpResult.wall_s: the stages, backward and forward passes and their total, s."""
+    return {
+        "stages": t_stages - t_start,
+        "backward": t_back - t_stages,
+        "forward": t_end - t_back,
+        "total": t_end - t_start,
+    }
+
+
 def value_dtype(store: Store, size: int) -> type[np.floating]:
     """The value function's float type: "auto" keeps float64 up to AUTO_FLOAT64_MAX_BYTES."""
     if store == "auto":

@@ -24,6 +24,7 @@ from hev_em.dp.result import (
     show_progress,
     start_and_reference,
     value_dtype,
+    wall_parts,
 )
 from hev_em.dp.stages import Stage, build_stages
 from hev_em.model.demand import DemandSeries
@@ -91,12 +92,7 @@ def solve_dp(
         policy = DpPolicy(model, stages, bw, modes, tick)
         run = _forward_run(model, demand, policy, e0)
     t_end = time.perf_counter()
-    wall = {
-        "stages": t_stages - t_start,
-        "backward": t_back - t_stages,
-        "forward": t_end - t_back,
-        "total": t_end - t_start,
-    }
+    wall = wall_parts(t_start, t_stages, t_back, t_end)
     return DpResult(run, bw.value_g, grid, soe_res, terminal, wall, bw if keep_backward else None)
 
 
