@@ -173,9 +173,11 @@ def test_plant_killed_em_node_reports_stale_input(
         "min_subscribers:=2",
         "-p",
         "start_timeout_s:=60.0",
+        "-p",  # em_node's StorageState reader must match the new plant before step 0: the
+        # plant counts DriveDemand readers only, and Fast DDS may not hand a late reader its
+        # history (README, "Limits measured"), which left step 0 without a command
+        "start_delay_s:=3.0",
         "-p",
-        f"start_delay_s:={START_DELAY_S}",
-        "-p",  # em_node's first answer of a new run, on a loaded 2-core CI machine
         "command_timeout_s:=2.0",
     )
     assert spin_until(executor, lambda: not plant2.alive(), 60.0), plant2.stderr()
