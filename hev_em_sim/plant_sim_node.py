@@ -176,10 +176,14 @@ class PlantSimNode(Node):
 
     # -- start ----------------------------------------------------------------------------
     def peers_matched(self) -> bool:
-        """em_node (and any other wanted readers) is there: demands will not be lost."""
+        """em_node (and any other wanted readers) is there: demands will not be lost.
+
+        With a controller wanted, its StorageState reader must be matched too: a demand
+        whose StorageState was lost is answered late or not at all."""
         n = self.min_subscribers
         return (
             self._demand_pub.get_subscription_count() >= n
+            and self._battery_pub.get_subscription_count() >= min(n, 1)
             and self._cmd_sub.get_publisher_count() >= min(n, 1)
         )
 

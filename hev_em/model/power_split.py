@@ -257,8 +257,9 @@ class PowerSplitHybrid:
             assert rng is not None
             w = min(max(omega_c, rng[0]), rng[1])  # rounding only
             t = min(max(tau_c, 0.0), float(self.engine.torque_max_nm(w)))
-            p_em1 = act.p_em1_w if t > 0.0 else 0.0  # no torque, no MG1 power
-            return self._flow(d, True, w, t, p_em1, act.p_em2_w), False, ""
+            # within rounding the command is applied as it is (a P_em1 within the zero-ring
+            # rounding of violation() included), so the law's P_s is the plant's
+            return self._flow(d, True, w, t, act.p_em1_w, act.p_em2_w), False, ""
         fixed = feas.project(d, omega_c, tau_c, act.p_em2_w, p_b_lo, p_b_hi)
         if fixed is None:
             return None
