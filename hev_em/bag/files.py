@@ -46,14 +46,10 @@ class Target:
                 bag_dir.mkdir(parents=True)
             self.write_path = mcap_path
 
-    def finish(self, metadata: dict[str, Any], fsync: bool) -> None:
+    def finish(self, metadata: dict[str, Any]) -> None:
         """Write metadata.yaml (directory mode), then rename the temporary into place."""
         if self.bag_dir is not None:
-            with open(self.write_path.parent / METADATA_FILE, "w", encoding="utf-8") as handle:
-                handle.write(dump_yaml(metadata))
-                handle.flush()
-                if fsync:
-                    os.fsync(handle.fileno())
+            (self.write_path.parent / METADATA_FILE).write_text(dump_yaml(metadata), "utf-8")
         if not self.atomic:
             return
         src = self.tmp_dir if self.tmp_dir is not None else self.write_path
@@ -68,13 +64,6 @@ class Target:
                 shutil.rmtree(trash, ignore_errors=True)
                 return
         os.replace(src, dst)
-        if fsync:
-            with contextlib.suppress(OSError):
-                fd = os.open(dst.parent, os.O_RDONLY)
-                try:
-                    os.fsync(fd)
-                finally:
-                    os.close(fd)
 
     def discard(self) -> None:
         """Remove the temporary (atomic mode); a streaming target keeps what it holds."""

@@ -1,14 +1,13 @@
 """rosbag2's ``offered_qos_profiles`` (what ``ros2 bag play`` offers), as ROS 2 Jazzy writes it.
 
-Profiles, policy names and version-9 maps are rosbags' (``rosbags.interfaces.Qos``,
-``rosbags.rosbag2.metadata``). The MCAP channel metadata is that list as yaml-cpp's block-style
-text; metadata.yaml holds the list itself.
+Policies and version-9 maps are rosbags' (``rosbags.interfaces.Qos``,
+``rosbags.rosbag2.metadata``); the MCAP channel metadata is that list as block-style YAML.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from enum import Enum
 from typing import Any
 
@@ -25,18 +24,22 @@ from rosbags.rosbag2.errors import ReaderError
 from rosbags.rosbag2.metadata import dump_qos_v9, parse_qos
 
 DURATION_INFINITE_NS = 9_223_372_036_854_775_807  # RMW_DURATION_INFINITE
+_POLICIES: dict[str, type[Enum]] = {
+    "history": QosHistory,
+    "reliability": QosReliability,
+    "durability": QosDurability,
+    "liveliness": QosLiveliness,
+}
+_DURATIONS = ("deadline_ns", "lifespan_ns", "liveliness_lease_duration_ns")
 
 
-def _policy(enum: type[Enum], key: str, value: str) -> Any:
+def _policy(key: str, value: str) -> Any:
+    enum = _POLICIES[key]
     member = enum.__members__.get(value.upper()) if value == value.lower() else None
     if member is None:
         names = ", ".join(name.lower() for name in enum.__members__)
         raise ValueError(f"QoS {key} must be one of {names}; got {value!r}")
     return member
-
-
-def _time(ns: int) -> QosTime:
-    return QosTime(ns // 1_000_000_000, ns % 1_000_000_000)
 
 
 @dataclass(frozen=True)
@@ -57,46 +60,35 @@ class QosProfile:
         self.to_qos()  # the policies must be rosbags' (rmw's) names
         if self.depth < 0:
             raise ValueError(f"QoS depth must be >= 0; got {self.depth}")
-        for key in ("deadline_ns", "lifespan_ns", "liveliness_lease_duration_ns"):
+        for key in _DURATIONS:
             if not 0 <= getattr(self, key) <= DURATION_INFINITE_NS:
                 raise ValueError(f"QoS {key} must be in 0..{DURATION_INFINITE_NS}")
 
     def to_qos(self) -> Qos:
-        """The profile as rosbags' ``Qos``."""
-        return Qos(
-            _policy(QosHistory, "history", self.history),
-            self.depth,
-            _policy(QosReliability, "reliability", self.reliability),
-            _policy(QosDurability, "durability", self.durability),
-            _time(self.deadline_ns),
-            _time(self.lifespan_ns),
-            _policy(QosLiveliness, "liveliness", self.liveliness),
-            _time(self.liveliness_lease_duration_ns),
-            self.avoid_ros_namespace_conventions,
-        )
+        """The profile as rosbags' ``Qos`` (its fields in this class's order)."""
+        values: list[Any] = []
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name in _POLICIES:
+                value = _policy(f.name, value)
+            elif f.name in _DURATIONS:
+                value = QosTime(value // 1_000_000_000, value % 1_000_000_000)
+            values.append(value)
+        return Qos(*values)
 
     @classmethod
     def from_rclpy(cls, profile: Any) -> QosProfile:
         """From an ``rclpy.qos.QoSProfile`` (e.g. ``TopicEndpointInfo.qos_profile``)."""
-
-        def name(policy: Any) -> str:
-            return str(getattr(policy, "name", policy)).lower()
-
-        def ns(duration: Any) -> int:
-            nanoseconds = int(getattr(duration, "nanoseconds", duration))
-            return min(max(nanoseconds, 0), DURATION_INFINITE_NS)
-
-        return cls(
-            history=name(profile.history),
-            depth=int(profile.depth),
-            reliability=name(profile.reliability),
-            durability=name(profile.durability),
-            deadline_ns=ns(profile.deadline),
-            lifespan_ns=ns(profile.lifespan),
-            liveliness=name(profile.liveliness),
-            liveliness_lease_duration_ns=ns(profile.liveliness_lease_duration),
-            avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions),
-        )
+        kwargs: dict[str, Any] = {}
+        for f in fields(cls):
+            value = getattr(profile, f.name.removesuffix("_ns"))
+            if f.name in _POLICIES:
+                value = str(getattr(value, "name", value)).lower()
+            elif f.name in _DURATIONS:
+                value = min(max(int(getattr(value, "nanoseconds", value)), 0), DURATION_INFINITE_NS)
+            kwargs[f.name] = int(value) if f.name == "depth" else value
+        kwargs["avoid_ros_namespace_conventions"] = bool(kwargs["avoid_ros_namespace_conventions"])
+        return cls(**kwargs)
 
 
 def render_qos_profiles(profiles: Iterable[QosProfile]) -> str:
@@ -107,10 +99,8 @@ def render_qos_profiles(profiles: Iterable[QosProfile]) -> str:
 
 
 def qos_profiles_yaml(depth: int = 10, **kwargs: Any) -> str:
-    """One profile as ``ros2 bag record`` (Jazzy, Fast DDS) stores a plain ``QoSProfile(depth)``.
-
-    Keyword arguments are :class:`QosProfile` fields.
-    """
+    """One profile as ``ros2 bag record`` (Jazzy) stores a plain ``QoSProfile(depth)``;
+    keyword arguments are :class:`QosProfile` fields."""
     return render_qos_profiles([QosProfile(depth=depth, **kwargs)])
 
 

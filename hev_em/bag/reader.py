@@ -1,42 +1,25 @@
 """Read rosbag2 MCAP bags (a ``.mcap`` file or a bag directory), including crashed recordings.
 
-Records come from mcap's ``StreamReader(validate_crcs=True)``, messages decode with
-``mcap_ros2``'s decoder factory. A file without a valid footer (a recorder killed with SIGKILL)
-is read up to its first cut or damaged record, so every complete chunk is recovered; in a file
-with a valid footer the same stop is corruption, a :class:`BagError` naming file and byte.
+Each file is walked by :class:`hev_em.bag.mcap_file.McapFile`; messages decode with
+``mcap_ros2``'s decoder factory, and field types come from the schema the bag stores.
 """
 
 from __future__ import annotations
 
-import io
-import struct
-import zlib
 from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
-from typing import IO, Any, NamedTuple, cast
+from typing import Any, NamedTuple
 
 import numpy as np
-import yaml
-import zstandard
-from mcap.data_stream import ReadDataStream
-from mcap.exceptions import McapError
-from mcap.reader import make_reader
-from mcap.records import Channel, DataEnd, Footer, Header, McapRecord, Message, Metadata, Schema
-from mcap.stream_reader import CRCValidationError, StreamReader
+from mcap.records import Channel, Message, Schema
 from mcap_ros2.decoder import DecoderFactory
 
+from hev_em.bag.mcap_file import BagError, McapFile, bag_files
 from hev_em.bag.schema import DTYPES, MsgField, SchemaError, parse_schema_text
 
-MAGIC = b"\x89MCAP0\r\n"
-_TAIL = 9 + 20 + len(MAGIC)  # Footer record (summary_start, summary_offset_start, crc), magic
-# What a damaged record makes the parsers and decompressors raise (lz4: RuntimeError).
-_DAMAGE = (McapError, ValueError, struct.error, RuntimeError, zstandard.ZstdError, MemoryError)
 # Types mcap_ros2 decodes without a definition in the schema text.
 _BUILTIN_TYPES = frozenset({"builtin_interfaces/msg/Time", "builtin_interfaces/msg/Duration"})
-
-
-class BagError(ValueError):
-    """A bag cannot be read (or not completely); the message names the file and the problem."""
+__all__ = ["BagError", "BagMessage", "BagReader", "RawMessage"]
 
 
 class BagMessage(NamedTuple):
@@ -57,175 +40,6 @@ class RawMessage(NamedTuple):
     data: bytes
 
 
-class _Cut(Exception):
-    """A read past the end of the file: the record there is incomplete."""
-
-
-class _WholeReads:
-    """Every byte asked for or :class:`_Cut`: a damaged length is never allocated."""
-
-    def __init__(self, fh: IO[bytes], size: int) -> None:
-        self.fh, self.size = fh, size
-
-    def read(self, n: int = -1) -> bytes:
-        left = self.size - self.fh.tell()
-        if n > left:
-            raise _Cut("file ends inside a record" if left else "file ends between records")
-        return self.fh.read(n)
-
-
-class _Records(StreamReader):
-    """mcap's stream reader, refusing opcodes no MCAP version defines (a damaged record)."""
-
-    def _read_record(self, opcode: int, length: int) -> McapRecord | None:
-        if opcode == 0 or 0x0F < opcode < 0x80:  # 0x80..0xFF are private records, skipped
-            raise McapError(f"invalid record opcode 0x{opcode:02x}")
-        return super()._read_record(opcode, length)
-
-
-class _McapFile:
-    """One .mcap file: its header, schemas, channels and counts, from one walk at open."""
-
-    def __init__(self, path: Path) -> None:
-        self.path = path
-        self.problem: str | None = None
-        if not path.exists():
-            raise BagError(f"{path}: no such file")
-        if not path.is_file():
-            raise BagError(f"{path}: not a regular file")
-        self.size = path.stat().st_size
-        if self.size == 0:
-            raise BagError(f"{path}: empty file (0 bytes), not an MCAP bag")
-        self.schemas: dict[int, Schema] = {}
-        self.channels: dict[int, Channel] = {}
-        self.counts: dict[int, int] = {}
-        self.times: tuple[int, int] | None = None  # earliest and latest log time
-        with self._open() as fh:
-            self.truncated = not self._check_footer(fh)
-        for record in self.records():
-            if isinstance(record, Schema):
-                self.schemas[record.id] = record
-            elif isinstance(record, Channel):
-                self.channels[record.id] = record
-                self.counts.setdefault(record.id, 0)
-            elif isinstance(record, Message):
-                if record.channel_id not in self.channels:
-                    raise self._error(f"message on unknown channel {record.channel_id}")
-                self.counts[record.channel_id] += 1
-                first, last = self.times or (record.log_time, record.log_time)
-                self.times = (min(first, record.log_time), max(last, record.log_time))
-        if self.truncated and self.problem is None:
-            self.problem = "truncated: no valid footer (the writer did not finish the file)"
-
-    def _open(self) -> IO[bytes]:
-        try:
-            return open(self.path, "rb")
-        except OSError as exc:
-            raise self._error(f"cannot open: {exc}") from None
-
-    def _error(self, problem: str) -> BagError:
-        return BagError(f"{self.path}: {problem}")
-
-    def _check_footer(self, fh: IO[bytes]) -> bool:
-        """True for a valid footer. Its summary adds the channels without messages (only the
-        summary holds them); a summary that fails its CRC is noted as a problem."""
-        if self.size < len(MAGIC) + _TAIL:
-            return False
-        end = fh.seek(self.size - _TAIL)
-        tail = fh.read(_TAIL)
-        if tail[-len(MAGIC) :] != MAGIC or tail[:9] != b"\x02" + (20).to_bytes(8, "little"):
-            return False
-        footer = Footer.read(ReadDataStream(io.BytesIO(tail[9:29])))
-        if footer.summary_start == 0:
-            return True
-        if not len(MAGIC) < footer.summary_start <= end:
-            return False
-        fh.seek(footer.summary_start)
-        crc = zlib.crc32(tail[:25], zlib.crc32(fh.read(end - footer.summary_start)))
-        try:
-            fh.seek(0)
-            summary = make_reader(fh).get_summary() if footer.summary_crc in (0, crc) else None
-        except _DAMAGE:
-            summary = None
-        if summary is None:
-            self.problem = "summary section unreadable (corrupt?); read by scanning"
-        else:
-            self.schemas.update(summary.schemas)
-            self.channels.update(summary.channels)
-            self.counts.update(dict.fromkeys(summary.channels, 0))
-        return True
-
-    def records(self) -> Iterator[McapRecord]:
-        """Records of the data section in file order, after the header was checked."""
-        with self._open() as fh:
-            magic = fh.read(len(MAGIC))
-            if magic != MAGIC:
-                if MAGIC.startswith(magic):
-                    raise self._error("truncated inside the MCAP magic; nothing recoverable")
-                raise self._error(f"not an MCAP file (starts with {magic[:8]!r})")
-            fh.seek(0)
-            stream = _Records(cast(IO[bytes], _WholeReads(fh, self.size)), validate_crcs=True)
-            records = stream.records
-            try:
-                header = next(records)
-            except _Cut:
-                raise self._error("truncated inside its MCAP header; nothing recoverable") from None
-            except _DAMAGE as exc:
-                raise self._error(f"corrupt MCAP header: {exc}") from None
-            if not isinstance(header, Header):
-                raise self._error(f"corrupt: first record is a {type(header).__name__}")
-            if header.profile != "ros2":
-                raise self._error(
-                    f"not a ROS 2 bag: MCAP profile is {header.profile!r}, not 'ros2'"
-                )
-            try:
-                for record in records:
-                    if isinstance(record, (DataEnd, Footer)):
-                        return
-                    yield record
-            except _Cut as cut:
-                self._stop(fh.tell(), str(cut))
-            except CRCValidationError as exc:
-                if isinstance(exc.record, DataEnd):
-                    raise self._error("corrupt: data section CRC mismatch") from None
-                self._stop(fh.tell(), f"corrupt record: {exc}")
-            except _DAMAGE as exc:
-                self._stop(fh.tell(), f"corrupt record: {type(exc).__name__}: {exc}")
-
-    def _stop(self, offset: int, problem: str) -> None:
-        if not self.truncated:
-            raise self._error(f"corrupt: {problem} at byte {offset}")
-        self.problem = f"truncated: {problem} (at byte {offset} of {self.size})"
-
-
-def _bag_files(path: Path) -> tuple[list[Path], dict[str, Any] | None]:
-    """The .mcap files of a bag (a file, or a directory with or without metadata.yaml)."""
-    if not path.exists():
-        raise BagError(f"{path}: no such file or directory")
-    if not path.is_dir():
-        return [path], None
-    meta_path = path / "metadata.yaml"
-    metadata: dict[str, Any] | None = None
-    if meta_path.is_file():
-        try:
-            metadata = yaml.safe_load(meta_path.read_text(encoding="utf-8"))
-            metadata = cast(dict[str, Any], metadata)["rosbag2_bagfile_information"]
-            files = [path / str(name) for name in metadata["relative_file_paths"]]
-            storage = metadata.get("storage_identifier", "mcap")
-        except (OSError, yaml.YAMLError, KeyError, TypeError) as exc:
-            raise BagError(f"{meta_path}: not a rosbag2 metadata file ({exc})") from None
-        if storage != "mcap":
-            raise BagError(f"{path}: storage is {storage!r}; only 'mcap' bags are supported")
-        missing = [str(f) for f in files if not f.is_file()]
-        if missing:
-            raise BagError(f"{meta_path}: lists missing file(s) {', '.join(missing)}")
-    else:  # a crashed recording has no metadata.yaml yet
-        files = sorted(path.glob("*.mcap"))
-    if not files:
-        raise BagError(f"{path}: a directory without .mcap files, not a bag")
-    return files, metadata
-
-
 class BagReader:
     """A rosbag2 MCAP bag: a ``.mcap`` file or a bag directory (several files in order).
 
@@ -236,8 +50,8 @@ class BagReader:
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
-        self.files, self.metadata = _bag_files(self.path)
-        self._files = [_McapFile(f) for f in self.files]
+        self.files, self.metadata = bag_files(self.path)
+        self._files = [McapFile(f) for f in self.files]
         self._decoders: dict[tuple[str, bytes], Any] = {}
         self._fields: dict[str, dict[str, dict[str, MsgField]]] = {}  # type -> type -> fields
         self._topics: dict[str, str] = {}
@@ -247,13 +61,11 @@ class BagReader:
         for mf in self._files:
             for channel in mf.channels.values():
                 schema = self._check_channel(mf, channel)
-                self._topics[channel.topic] = schema.name
-                self._qos.setdefault(
-                    channel.topic, channel.metadata.get("offered_qos_profiles", "")
-                )
+                topic = channel.topic
+                self._topics[topic] = schema.name
+                self._qos.setdefault(topic, channel.metadata.get("offered_qos_profiles", ""))
                 self._schema_text.setdefault(schema.name, schema.data.decode("utf-8", "replace"))
-                count = self._counts.get(channel.topic, 0) + mf.counts[channel.id]
-                self._counts[channel.topic] = count
+                self._counts[topic] = self._counts.get(topic, 0) + mf.counts[channel.id]
         self.message_count = sum(self._counts.values())  # all recoverable messages
         self.truncated = any(mf.truncated for mf in self._files)
         self.problems = [f"{mf.path}: {mf.problem}" for mf in self._files if mf.problem]
@@ -261,40 +73,40 @@ class BagReader:
         self.start_time_ns = min(times) if times else None
         self.end_time_ns = max(times) if times else None
 
-    def _check_channel(self, mf: _McapFile, channel: Channel) -> Schema:
+    def _check_channel(self, mf: McapFile, channel: Channel) -> Schema:
         """The channel's schema, if it is ros2msg, parses, is complete and keeps the topic type."""
         where = f"{mf.path}: topic {channel.topic}"
-        if channel.message_encoding != "cdr":
-            raise BagError(
-                f"{where}: message encoding {channel.message_encoding!r}, expected 'cdr'"
-            )
         schema = mf.schemas.get(channel.schema_id)
-        if schema is None:
-            raise BagError(f"{where}: no schema (schema id {channel.schema_id} not in file)")
-        if schema.encoding != "ros2msg":
-            raise BagError(
-                f"{where}: schema encoding {schema.encoding!r} of {schema.name} is not "
-                "supported (expected 'ros2msg')"
-            )
-        self._decoder(mf.path, schema)  # parse now: a bad schema fails at open
+        if channel.message_encoding != "cdr":
+            problem = f"message encoding {channel.message_encoding!r}, expected 'cdr'"
+        elif schema is None:
+            problem = f"no schema (schema id {channel.schema_id} not in file)"
+        elif schema.encoding != "ros2msg":
+            problem = f"schema encoding {schema.encoding!r} of {schema.name} is not supported"
+        elif self._topics.get(channel.topic, schema.name) != schema.name:
+            problem = f"type {schema.name} here, {self._topics[channel.topic]} in an earlier file"
+        else:
+            self._decoder(mf.path, schema)  # parse now: a bad schema fails at open
+            self._fields.setdefault(schema.name, self._schema_fields(mf.path, schema))
+            return schema
+        raise BagError(f"{where}: {problem}")
+
+    @staticmethod
+    def _schema_fields(path: Path, schema: Schema) -> dict[str, dict[str, MsgField]]:
+        """Fields of each type in a schema; every nested type must be defined there, since
+        mcap_ros2 would only fail when decoding."""
         try:
             parsed = parse_schema_text(schema.name, schema.data.decode("utf-8", "replace"))
         except SchemaError as exc:
-            raise BagError(f"{mf.path}: schema of {schema.name} cannot be parsed: {exc}") from None
-        for type_name, fields in parsed.items():  # mcap_ros2 would only fail when decoding
+            raise BagError(f"{path}: schema of {schema.name} cannot be parsed: {exc}") from None
+        for type_name, fields in parsed.items():
             for f in fields:
                 if not f.is_primitive and f.base_type not in {*parsed, *_BUILTIN_TYPES}:
                     raise BagError(
-                        f"{mf.path}: schema of {schema.name} lacks the definition of "
+                        f"{path}: schema of {schema.name} lacks the definition of "
                         f"{f.base_type} (field {f.name} of {type_name})"
                     )
-        self._fields.setdefault(
-            schema.name, {name: {f.name: f for f in fields} for name, fields in parsed.items()}
-        )
-        known = self._topics.get(channel.topic)
-        if known is not None and known != schema.name:
-            raise BagError(f"{where}: type {schema.name} here, {known} in an earlier file")
-        return schema
+        return {name: {f.name: f for f in fields} for name, fields in parsed.items()}
 
     def _decoder(self, path: Path, schema: Schema) -> Any:
         key = (schema.name, schema.data)
@@ -327,12 +139,20 @@ class BagReader:
             raise BagError(f"{self.path}: no schema for {type_name}")
         return self._schema_text[type_name]
 
+    def mcap_metadata(self) -> dict[str, dict[str, str]]:
+        """The MCAP metadata records by name (the first of each name, files in order), as far
+        as a crashed bag holds them. (``metadata`` is metadata.yaml's bagfile information.)"""
+        out: dict[str, dict[str, str]] = {}
+        for mf in self._files:
+            out.update({k: v for k, v in mf.metadata.items() if k not in out})
+        return out
+
     def _require_topic(self, topic: str) -> None:
         if topic not in self._topics:
             known = ", ".join(sorted(self._topics)) or "none"
             raise BagError(f"{self.path}: no topic {topic} in the bag (topics: {known})")
 
-    def _iter(self, topics: Iterable[str] | None) -> Iterator[tuple[_McapFile, Channel, Message]]:
+    def _iter(self, topics: Iterable[str] | None) -> Iterator[tuple[McapFile, Channel, Message]]:
         chosen = None if topics is None else {topics} if isinstance(topics, str) else set(topics)
         for topic in chosen or ():
             self._require_topic(topic)
@@ -382,11 +202,9 @@ class BagReader:
         return leaf
 
     def to_arrays(self, topic: str, fields: Sequence[str]) -> dict[str, np.ndarray]:
-        """Numpy arrays of the given (dotted) fields of a topic, plus ``log_time_ns``.
-
-        Scalar numeric and bool fields get their ROS dtype, strings ``str``; arrays and nested
-        messages come back as object arrays.
-        """
+        """Numpy arrays of the given (dotted) fields of a topic, plus ``log_time_ns``: scalar
+        numeric and bool fields in their ROS dtype, strings ``str``, arrays and nested messages
+        as object arrays."""
         self._require_topic(topic)
         leaves = {name: self._leaf(self._topics[topic], name) for name in fields}
         columns: dict[str, list[Any]] = {name: [] for name in fields}
@@ -406,15 +224,4 @@ class BagReader:
             else:
                 out[name] = np.empty(len(values), dtype=object)
                 out[name][:] = values
-        return out
-
-    def mcap_metadata(self) -> dict[str, dict[str, str]]:
-        """The MCAP metadata records by name (the first of each name, files in order), read
-        with mcap's reader as the messages are, so a crashed bag keeps those it holds.
-        (The attribute ``metadata`` is metadata.yaml's rosbag2_bagfile_information.)"""
-        out: dict[str, dict[str, str]] = {}
-        for mf in self._files:
-            for record in mf.records():
-                if isinstance(record, Metadata):
-                    out.setdefault(record.name, dict(record.metadata))
         return out

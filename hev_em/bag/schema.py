@@ -29,8 +29,7 @@ DTYPES.update(bool=np.bool_, byte=np.uint8, char=np.int8, string=np.str_, wstrin
 PRIMITIVE_TYPES = frozenset(DTYPES)
 _NAME = r"[A-Za-z][A-Za-z0-9_]*"
 _TYPE_NAME_RE = re.compile(rf"^({_NAME})/(?:({_NAME})/)?({_NAME})$")
-# The repository checkout this file lives in (if it is one), for the msg_defs fallback.
-_REPO_ROOT = Path(__file__).resolve().parents[2]
+_MSG_DEFS = Path(__file__).resolve().parents[2] / "msg_defs"  # a checkout's own interfaces
 SearchKey = tuple[Path, ...] | None
 
 
@@ -80,67 +79,44 @@ def _key(search_path: Sequence[Path] | None) -> SearchKey:
 
 
 def default_search_path() -> list[Path]:
-    """Share-like roots (``<root>/<pkg>/msg/Type.msg``) tried when the ament index fails:
-    ``$AMENT_PREFIX_PATH``, the venv and interpreter prefix (where the ROS wheels install
-    ``share/<pkg>/msg``), then the repo's ``install/`` tree."""
+    """Share roots (``<root>/<pkg>/msg/Type.msg``): each ``$AMENT_PREFIX_PATH`` prefix (what the
+    ament index searches), then the venv and interpreter prefix, where the ROS wheels install."""
     prefixes = [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
     prefixes += [os.environ.get("VIRTUAL_ENV", ""), sys.prefix]
-    roots = [Path(p) / "share" for p in prefixes if p]
-    install = _REPO_ROOT / "install"
-    if install.is_dir():
-        roots.extend(sorted(p / "share" for p in install.iterdir() if (p / "share").is_dir()))
-    return list(dict.fromkeys(roots))
-
-
-def _ament_share(pkg: str) -> Path | None:
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        return Path(get_package_share_directory(pkg))
-    except Exception:  # ImportError, PackageNotFoundError, ValueError without AMENT_PREFIX_PATH
-        return None
+    return list(dict.fromkeys(Path(p) / "share" for p in prefixes if p))
 
 
 @functools.lru_cache(maxsize=256)
-def _find_msg_file_cached(type_name: str, search_path: SearchKey) -> Path:
+def _find_msg_file(type_name: str, search_path: SearchKey) -> Path:
     pkg, interface, name = split_type_name(type_name)
-    roots = list(search_path or ())
-    share = _ament_share(pkg)
+    roots = [*(search_path or ()), *default_search_path()]
     tried = [root / pkg / interface / f"{name}.msg" for root in roots]
-    tried += [share / interface / f"{name}.msg"] if share is not None else []
-    tried += [root / pkg / interface / f"{name}.msg" for root in default_search_path()]
-    if pkg == "hev_em_msgs" and (_REPO_ROOT / "msg_defs" / "package.xml").is_file():
-        tried.append(_REPO_ROOT / "msg_defs" / interface / f"{name}.msg")
+    if pkg == "hev_em_msgs" and (_MSG_DEFS / "package.xml").is_file():
+        tried.append(_MSG_DEFS / interface / f"{name}.msg")
     for path in tried:
         if path.is_file():
             return path
     shown = ", ".join(str(p) for p in tried[:6]) + (" ..." if len(tried) > 6 else "")
     raise SchemaError(
         f"no .msg definition for {type_name} (looked in: {shown}); "
-        "source env.sh so that the ament index finds the installed interface packages"
+        "source env.sh so that the installed interface packages are on AMENT_PREFIX_PATH"
     )
 
 
 def find_msg_file(type_name: str, search_path: Sequence[Path] | None = None) -> Path:
-    """Path of the ``.msg`` file of ``type_name``.
-
-    ``search_path`` (share-like roots) is tried first, then the ament index, then
-    :func:`default_search_path`, then the repo's ``msg_defs/msg`` for ``hev_em_msgs``.
-    """
-    return _find_msg_file_cached(full_type_name(type_name), _key(search_path))
+    """Path of the ``.msg`` file of ``type_name``: ``search_path`` (share roots) first, then
+    :func:`default_search_path`, then a checkout's ``msg_defs/msg`` for ``hev_em_msgs``."""
+    return _find_msg_file(full_type_name(type_name), _key(search_path))
 
 
 @functools.lru_cache(maxsize=256)
-def _read_text(path: Path) -> str:
+def msg_text(type_name: str, search_path: SearchKey = None) -> str:
+    """The verbatim ``.msg`` text of one type (comments included)."""
+    path = find_msg_file(type_name, search_path)
     try:
         return path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise SchemaError(f"cannot read {path}: {exc}") from exc
-
-
-def msg_text(type_name: str, search_path: Sequence[Path] | None = None) -> str:
-    """The verbatim ``.msg`` text of one type (comments included)."""
-    return _read_text(find_msg_file(type_name, search_path))
 
 
 @functools.lru_cache(maxsize=256)
@@ -166,7 +142,7 @@ def _field(name: str, desc: Any) -> MsgField:
 def parse_fields(type_name: str, search_path: Sequence[Path] | None = None) -> list[MsgField]:
     """The fields of a message type, in order, with nested types as full names."""
     name = full_type_name(type_name)
-    return list(dict(_parse(msg_text(name, search_path), name))[name])
+    return list(dict(_parse(msg_text(name, _key(search_path)), name))[name])
 
 
 def parse_schema_text(type_name: str, text: str) -> dict[str, list[MsgField]]:
@@ -231,5 +207,5 @@ def type_description_hash(type_name: str, search_path: Sequence[Path] | None = N
 
 def clear_caches() -> None:
     """Forget cached files and texts (after .msg files changed, e.g. in tests)."""
-    for cached in (_find_msg_file_cached, _read_text, _parse, _schema_text_cached):
+    for cached in (_find_msg_file, msg_text, _parse, _schema_text_cached):
         cached.cache_clear()

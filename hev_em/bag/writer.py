@@ -9,7 +9,6 @@ the target as they close, so after a SIGKILL the file reads back up to its last 
 from __future__ import annotations
 
 import contextlib
-import importlib.util
 import os
 import threading
 from collections.abc import Mapping
@@ -32,20 +31,16 @@ COMPRESSIONS = ("zstd", "lz4", "none")
 
 def _library() -> str:
     try:
-        ours = version("hev_em")
+        return f"hev_em/{version('hev_em')} ({LIBRARY_IDENTIFIER})"
     except PackageNotFoundError:  # a checkout that was not installed
-        ours = "unknown"
-    return f"hev_em/{ours} ({LIBRARY_IDENTIFIER})"
+        return f"hev_em/unknown ({LIBRARY_IDENTIFIER})"
 
 
 def _compression_type(name: str | None) -> CompressionType:
     key = (name or "none").lower()
     if key not in COMPRESSIONS:
         raise ValueError(f"compression must be one of {', '.join(COMPRESSIONS)}; got {name!r}")
-    module = {"zstd": "zstandard", "lz4": "lz4"}.get(key)
-    if module is not None and importlib.util.find_spec(module) is None:
-        raise ValueError(f"{key} compression needs the {module!r} package")
-    return CompressionType[key.upper()]
+    return CompressionType[key.upper()]  # zstandard and lz4 are requirements
 
 
 @dataclass
@@ -63,8 +58,8 @@ class BagWriter:
     """Writes one rosbag2-compatible MCAP file (or bag directory, see :meth:`open_dir`).
 
     A chunk closes at ``chunk_duration_ns`` of log time, ``chunk_max_messages`` or
-    ``chunk_size_bytes``, whichever comes first, and is flushed to the OS (``fsync=True``: to
-    disk), so a killed streaming writer loses at most about ``chunk_duration_ns`` of messages.
+    ``chunk_size_bytes``, whichever comes first, and is flushed to the OS, so a killed
+    streaming writer loses at most about ``chunk_duration_ns`` of messages.
     ``msg_full_names=False`` writes schema lines ``MSG: pkg/Type`` as rosbag2's C++ writer does
     (docs/bag_format.md); readers take both.
     """
@@ -79,14 +74,13 @@ class BagWriter:
         chunk_duration_ns: int = 1_000_000_000,
         chunk_max_messages: int = 20_000,
         chunk_size_bytes: int = 1024 * 1024,
-        fsync: bool = False,
         msg_full_names: bool = True,
         _bag_dir: Path | None = None,
     ) -> None:
         if chunk_duration_ns <= 0 or chunk_max_messages <= 0 or chunk_size_bytes <= 0:
             raise ValueError("chunk_duration_ns, chunk_max_messages, chunk_size_bytes must be > 0")
         compression_type = _compression_type(compression)
-        self._fsync, self._msg_full_names = fsync, msg_full_names
+        self._msg_full_names = msg_full_names
         self._chunk_duration_ns, self._chunk_max_messages = chunk_duration_ns, chunk_max_messages
         self._lock = threading.RLock()
         self.closed = False  # after close(), or an atomic writer left by an exception
@@ -209,8 +203,6 @@ class BagWriter:
 
     def _flush_locked(self) -> None:
         self._mcap.flush()  # closes the open chunk and flushes the stream to the OS
-        if self._fsync:
-            os.fsync(self._stream.fileno())
         self._chunk_first_ns = None
         self._chunk_messages = 0
 
@@ -271,11 +263,8 @@ class BagWriter:
                     "rosbag2", {"serialized_metadata": serialized, "ROS_DISTRO": "jazzy"}
                 )
                 self._mcap.finish()
-                self._stream.flush()
-                if self._fsync:
-                    os.fsync(self._stream.fileno())
                 self._stream.close()
-                self._target.finish({"rosbag2_bagfile_information": info}, self._fsync)
+                self._target.finish({"rosbag2_bagfile_information": info})
             except BaseException:
                 self._discard()
                 raise

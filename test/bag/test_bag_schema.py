@@ -161,7 +161,6 @@ def test_fallback_without_ament_prefix_path(monkeypatch: pytest.MonkeyPatch) -> 
 
 def test_repo_msg_defs_fallback(monkeypatch: pytest.MonkeyPatch) -> None:
     """Without any installed copy, hev_em_msgs comes from the repo's msg_defs/msg."""
-    monkeypatch.setattr(schema, "_ament_share", lambda pkg: None)
     monkeypatch.setattr(schema, "default_search_path", lambda: [])
     path = find_msg_file("hev_em_msgs/msg/EmCommand")
     assert path.parent.parent.name == "msg_defs"
