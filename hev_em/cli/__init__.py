@@ -18,111 +18,21 @@ from pathlib import Path
 from typing import Any
 
 from hev_em import __version__
+from hev_em.cli.common import (
+    CliError,
+    _emit,
+    _finite,
+    _fraction,
+    _model_and_demand,
+    _modes,
+    _out_dir,
+    _positive_float,
+    _record_path,
+    _user_errors,
+    _vehicle,
+)
+from hev_em.cli.studies import add_study_commands
 from hev_em.strategy.factory import STRATEGIES
-
-
-class CliError(Exception):
-    """A user mistake the command reports in one line."""
-
-
-def _user_errors() -> tuple[type[BaseException], ...]:
-    from hev_em.cycles import CycleError
-    from hev_em.model.params import ConfigError
-
-    # OSError: an output path that cannot be made (a file where a directory must be, no
-    # permission, ...) is the user's to fix too, and deserves one line, not a traceback.
-    errors: list[type[BaseException]] = [CliError, CycleError, ConfigError, OSError]
-    try:
-        from hev_em.bag import BagError
-
-        errors.append(BagError)
-    except ImportError:  # the bag package is optional for offline use
-        pass
-    return tuple(errors)
-
-
-# -- shared helpers ------------------------------------------------------------------------------
-def _vehicle(path: str | None) -> Any:
-    from hev_em.model.params import default_vehicle_path, load_vehicle
-
-    return load_vehicle(path if path else default_vehicle_path())
-
-
-def _model_and_demand(args: argparse.Namespace) -> tuple[Any, Any]:
-    from hev_em.cycles import load_cycle
-    from hev_em.model.demand import demand_series
-    from hev_em.model.factory import make_topology
-
-    vehicle = _vehicle(args.vehicle)
-    model = make_topology(vehicle)
-    return model, demand_series(vehicle, load_cycle(args.cycle))
-
-
-def _emit(args: argparse.Namespace, obj: dict[str, Any], text: str) -> None:
-    if args.json:
-        print(json.dumps(_finite(obj), indent=2))
-    else:
-        print(text)
-
-
-def _finite(obj: Any) -> Any:
-    """JSON has no NaN: write null instead."""
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_finite(v) for v in obj]
-    return obj
-
-
-def _out_dir(args: argparse.Namespace) -> Path | None:
-    if not getattr(args, "out", None):
-        return None
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise CliError(f"--out {out}: exists and is not a directory")
-    out.mkdir(parents=True, exist_ok=True)
-    return out
-
-
-def _record_path(args: argparse.Namespace) -> Path | None:
-    """--record's file, checked (and its directory made) before anything is written."""
-    if not getattr(args, "record", None):
-        return None
-    path = Path(args.record)
-    if path.is_dir():
-        raise CliError(f"--record {path}: is a directory; give the .mcap file to write")
-    if path.parent.exists() and not path.parent.is_dir():
-        raise CliError(f"--record {path}: {path.parent} is not a directory")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    return path
-
-
-def _positive_float(text: str) -> float:
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: '{text}'") from None
-    if not math.isfinite(x) or x < 0.0:
-        raise argparse.ArgumentTypeError(f"must be a finite number >= 0: '{text}'")
-    return x
-
-
-def _fraction(text: str) -> float:
-    x = _positive_float(text)
-    if x > 1.0:
-        raise argparse.ArgumentTypeError(f"must lie in [0, 1]: '{text}'")
-    return x
-
-
-def _modes(text: str) -> Any:
-    from hev_em.strategy.modes import ModeSet
-
-    try:
-        return ModeSet.parse(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 # -- subcommands ---------------------------------------------------------------------------------
@@ -306,20 +216,6 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_validate(args: argparse.Namespace) -> int:
-    """Baseline, PI and DP over a corpus (hev_em.analysis.validate); exit 1 if nothing ran."""
-    from hev_em.analysis.validate import ValidateError, validate_command
-
-    try:
-        val, md = validate_command(
-            args.paths, args.vehicle, _out_dir(args), args.jobs, args.dp_resolution
-        )
-    except ValidateError as exc:
-        raise CliError(str(exc)) from None
-    _emit(args, val.to_json(), md)
-    return 0 if any(r["error"] is None for r in val.rows) else 1
-
-
 # -- the parser --------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of ``hev-em``."""
@@ -403,20 +299,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("compare", cmd_compare, "fuel of a recorded run against DP on its demand", cycle=False)
     p.add_argument("bag", metavar="BAG", help="an MCAP file or rosbag2 directory")
     p.add_argument("--vehicle", metavar="YAML", help="vehicle parameters of the run")
-    _add_validate(sub)
+    add_study_commands(sub)
     return parser
-
-
-def _add_validate(sub: Any) -> None:
-    text = "baseline, PI lambda and DP over a corpus of drives, per vehicle"
-    p = sub.add_parser("validate", help=text, description=text)
-    p.set_defaults(func=cmd_validate)
-    p.add_argument("paths", nargs="+", metavar="DIR|CSV", help="drives: CSV files, directories")
-    p.add_argument("--vehicle", action="append", metavar="YAML", help="repeatable (default: all 3)")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.add_argument("--out", metavar="DIR", help="write validate.md, result.json, validate.png")
-    p.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
-    p.add_argument("--dp-resolution", type=_positive_float, default=5e-4, help="DP SOE step")
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,0 +1,114 @@
+"""What every ``hev-em`` subcommand shares: the user-error type, vehicle and cycle loading,
+output (--json, --out) and argument types."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+
+class CliError(Exception):
+    """A user mistake the command reports in one line."""
+
+
+def _user_errors() -> tuple[type[BaseException], ...]:
+    from hev_em.cycles import CycleError
+    from hev_em.model.params import ConfigError
+
+    # OSError: an output path that cannot be made (a file where a directory must be, no
+    # permission, ...) is the user's to fix too, and deserves one line, not a traceback.
+    errors: list[type[BaseException]] = [CliError, CycleError, ConfigError, OSError]
+    try:
+        from hev_em.bag import BagError
+
+        errors.append(BagError)
+    except ImportError:  # the bag package is optional for offline use
+        pass
+    return tuple(errors)
+
+
+# -- shared helpers ------------------------------------------------------------------------------
+def _vehicle(path: str | None) -> Any:
+    from hev_em.model.params import default_vehicle_path, load_vehicle
+
+    return load_vehicle(path if path else default_vehicle_path())
+
+
+def _model_and_demand(args: argparse.Namespace) -> tuple[Any, Any]:
+    from hev_em.cycles import load_cycle
+    from hev_em.model.demand import demand_series
+    from hev_em.model.factory import make_topology
+
+    vehicle = _vehicle(args.vehicle)
+    model = make_topology(vehicle)
+    return model, demand_series(vehicle, load_cycle(args.cycle))
+
+
+def _emit(args: argparse.Namespace, obj: dict[str, Any], text: str) -> None:
+    if args.json:
+        print(json.dumps(_finite(obj), indent=2))
+    else:
+        print(text)
+
+
+def _finite(obj: Any) -> Any:
+    """JSON has no NaN: write null instead."""
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_finite(v) for v in obj]
+    return obj
+
+
+def _out_dir(args: argparse.Namespace) -> Path | None:
+    if not getattr(args, "out", None):
+        return None
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise CliError(f"--out {out}: exists and is not a directory")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def _record_path(args: argparse.Namespace) -> Path | None:
+    """--record's file, checked (and its directory made) before anything is written."""
+    if not getattr(args, "record", None):
+        return None
+    path = Path(args.record)
+    if path.is_dir():
+        raise CliError(f"--record {path}: is a directory; give the .mcap file to write")
+    if path.parent.exists() and not path.parent.is_dir():
+        raise CliError(f"--record {path}: {path.parent} is not a directory")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def _positive_float(text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: '{text}'") from None
+    if not math.isfinite(x) or x < 0.0:
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0: '{text}'")
+    return x
+
+
+def _fraction(text: str) -> float:
+    x = _positive_float(text)
+    if x > 1.0:
+        raise argparse.ArgumentTypeError(f"must lie in [0, 1]: '{text}'")
+    return x
+
+
+def _modes(text: str) -> Any:
+    from hev_em.strategy.modes import ModeSet
+
+    try:
+        return ModeSet.parse(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
