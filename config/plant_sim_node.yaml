@@ -13,5 +13,8 @@ plant_sim_node:
     start_delay_s: 0.0            # extra wait once the peers matched [s]; 0..3600
     min_subscribers: 1            # readers of /hev/drive_demand to wait for before step 0 (2 with a recorder); 0..100
     soe0: 0.75                    # initial state of energy [-]; 0..1; default: the vehicle's battery.soe0
+    soe_bias: 0.0                 # bias of the SOE em_node is told [-]; -0.2..0.2
+    soe_noise_sigma: 0.0          # standard deviation of the SOE noise em_node is told [-] (seeded per step); 0..0.1
+    soe_noise_seed: 0             # seed of the SOE noise; 0..4.61169e+18
     exit_at_end: true             # exit when the cycle ends (false: stay alive, e.g. for inspection)
     diagnostics_period_s: 1.0     # period of /diagnostics [s]; 0.01..60

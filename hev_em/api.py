@@ -21,9 +21,10 @@ from hev_em.dp import solve_dp as _solve_dp
 from hev_em.dp.result import Terminal
 from hev_em.model.demand import demand_series
 from hev_em.model.factory import make_topology
-from hev_em.model.params import VehicleParams, default_vehicle_path
+from hev_em.model.params import ConfigError, VehicleParams, default_vehicle_path
 from hev_em.model.params import load_vehicle as _load_vehicle
 from hev_em.sim.run import Run
+from hev_em.sim.sensor import SoeSensor
 from hev_em.sim.simulate import simulate as _simulate
 from hev_em.strategy.factory import make_strategy
 from hev_em.strategy.modes import ModeSet
@@ -47,16 +48,24 @@ def simulate(
     lambda_gpj: float | None = None,
     modes: str | None = None,
     soe0: float | None = None,
+    controller: VehicleParams | None = None,
+    sensor: SoeSensor | None = None,
 ) -> Run:
     """Drive `cycle` with `strategy` (baseline | ecms | ecms-pi) in the plant; every signal.
 
     lambda_gpj fixes the equivalence factor of "ecms"; modes limits the law to some of
-    MA, C, MO, R (e.g. "MO,C"); soe0 defaults to the vehicle's battery.soe0.
+    MA, C, MO, R (e.g. "MO,C"); soe0 defaults to the vehicle's battery.soe0. `controller` is
+    the strategy's model of the car (default: `vehicle` itself), `sensor` the bias and noise
+    of the SOE it is told (docs/model_mismatch.md).
     """
     model = make_topology(vehicle)
+    ctrl = model if controller is None else make_topology(controller)
+    if ctrl.vehicle.topology != vehicle.topology:
+        raise ConfigError(f"controller {ctrl.vehicle.name}: not a {vehicle.topology} vehicle")
     mode_set = ModeSet.parse(modes) if modes is not None else None
     demand = demand_series(vehicle, cycle)
-    return _simulate(model, demand, make_strategy(model, strategy, lambda_gpj, mode_set), soe0)
+    law = make_strategy(ctrl, strategy, lambda_gpj, mode_set)
+    return _simulate(model, demand, law, soe0, None, sensor, ctrl.battery.e_cap_j)
 
 
 def solve_dp(

@@ -30,6 +30,12 @@ def build_parser() -> argparse.ArgumentParser:
         "(--ros-args ...) are passed to rclpy.",
     )
     p.add_argument("--vehicle", default="", help="vehicle YAML (default: the bundled P-HEV)")
+    p.add_argument(
+        "--controller-vehicle", default="", help="em_node's vehicle YAML (default: --vehicle)"
+    )
+    p.add_argument("--soe-bias", type=float, default=0.0, help="bias of the SOE em_node is told")
+    p.add_argument("--soe-noise", type=float, default=0.0, help="SOE noise sigma em_node is told")
+    p.add_argument("--soe-noise-seed", type=int, default=0, help="seed of the SOE noise")
     p.add_argument("--cycle", default="nedc", help="bundled cycle name or CSV path")
     p.add_argument("--strategy", default="ecms-pi", help="baseline | ecms | ecms-pi")
     p.add_argument("--lambda-gpj", type=float, default=None, help="constant lambda of ecms [g/J]")
@@ -88,9 +94,14 @@ def run_closed_loop(
     rate_factor: float = 1.0,
     record: str | None = None,
     executor: str = "single",
+    controller_vehicle: str = "",
+    soe_bias: float = 0.0,
+    soe_noise_sigma: float = 0.0,
+    soe_noise_seed: int = 0,
 ) -> dict[str, Any]:
     """Compose the nodes in `context` (initialised by the caller), run one cycle, return the
-    plant's summary. A bad parameter raises NodeConfigError."""
+    plant's summary. em_node runs on `controller_vehicle` (default: the car's `vehicle`) and
+    is told the SOE with the given bias and noise. A bad parameter raises NodeConfigError."""
     import rclpy.executors
     from rclpy.parameter import Parameter
 
@@ -99,7 +110,7 @@ def run_closed_loop(
     from hev_em_sim.plant_sim_node import PlantSimNode
 
     em_params = [
-        Parameter("vehicle", value=vehicle),
+        Parameter("vehicle", value=controller_vehicle or vehicle),
         Parameter("strategy", value=strategy),
         Parameter("modes", value=modes),
     ]
@@ -111,6 +122,9 @@ def run_closed_loop(
         Parameter("mode", value=mode),
         Parameter("rate_factor", value=float(rate_factor)),
         Parameter("min_subscribers", value=2 if record else 1),
+        Parameter("soe_bias", value=float(soe_bias)),
+        Parameter("soe_noise_sigma", value=float(soe_noise_sigma)),
+        Parameter("soe_noise_seed", value=int(soe_noise_seed)),
     ]
     if executor == "multi":
         exe: Any = rclpy.executors.MultiThreadedExecutor(context=context)
@@ -177,6 +191,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 rate_factor=opts.rate_factor,
                 record=opts.record,
                 executor=opts.executor,
+                controller_vehicle=opts.controller_vehicle,
+                soe_bias=opts.soe_bias,
+                soe_noise_sigma=opts.soe_noise,
+                soe_noise_seed=opts.soe_noise_seed,
             )
         except (KeyboardInterrupt, ExternalShutdownException):
             return 130

@@ -41,6 +41,7 @@ from hev_em.nodes import convert, diagnostics, topics
 from hev_em.nodes.node_params import NodeConfigError, declare_params, node_main
 from hev_em.nodes.param_table import DIAGNOSTICS_PERIOD, VEHICLE, FromVehicle, Param, ParamTable
 from hev_em.sim.plant import Plant, PlantStep
+from hev_em.sim.sensor import MAX_BIAS, MAX_SIGMA, SoeSensor
 from hev_em_msgs.msg import EmCommand
 
 NODE_NAME = "plant_sim_node"
@@ -95,6 +96,15 @@ PARAMS = ParamTable(
         Param(
             "soe0", float, FromVehicle("battery.soe0"), "initial state of energy [-]", (0.0, 1.0)
         ),
+        Param("soe_bias", float, 0.0, "bias of the SOE em_node is told [-]", (-MAX_BIAS, MAX_BIAS)),
+        Param(
+            "soe_noise_sigma",
+            float,
+            0.0,
+            "standard deviation of the SOE noise em_node is told [-] (seeded per step)",
+            (0.0, MAX_SIGMA),
+        ),
+        Param("soe_noise_seed", int, 0, "seed of the SOE noise", (0, 2**62)),
         Param(
             "exit_at_end",
             bool,
@@ -126,6 +136,9 @@ class PlantSimNode(Node):
         start_delay_s = params["start_delay_s"]
         self.min_subscribers = params["min_subscribers"]
         soe0 = params["soe0"]
+        self.sensor = SoeSensor(
+            params["soe_bias"], params["soe_noise_sigma"], params["soe_noise_seed"]
+        )
         self.exit_at_end = params["exit_at_end"]
         diag_period_s = params["diagnostics_period_s"]
 
@@ -213,13 +226,17 @@ class PlantSimNode(Node):
             self._tick.reset()
 
     # -- one step -------------------------------------------------------------------------
+    def _e_s_told(self, k: int) -> float:
+        """E_s as the BMS reports it at step k (the true E_s without bias and noise)."""
+        return self.sensor.read_e_s_j(k, self.plant.e_s_j, self.model.battery.e_cap_j)
+
     def _publish_step(self, k: int) -> None:
         """Publish what em_node needs for step k, then wait for its command."""
         d = self._steps[k]
         self._k, self._awaiting, self._pending = k, True, None
         self._clock_pub.publish(ClockMsg(clock=convert.stamp_from_s(d.t_s)))
         self._battery_pub.publish(
-            convert.storage_to_msg(k, d.t_s, self.plant.e_s_j, self.model.battery)
+            convert.storage_to_msg(k, d.t_s, self._e_s_told(k), self.model.battery)
         )
         self._demand_pub.publish(convert.demand_to_msg(d))
         if self.mode == "lockstep":
@@ -287,7 +304,7 @@ class PlantSimNode(Node):
         t_end = self.plant.t_s
         self._clock_pub.publish(ClockMsg(clock=convert.stamp_from_s(t_end)))
         self._battery_pub.publish(
-            convert.storage_to_msg(n, t_end, self.plant.e_s_j, self.model.battery)
+            convert.storage_to_msg(n, t_end, self._e_s_told(n), self.model.battery)
         )
         self.publish_diagnostics()
         self.get_logger().info(

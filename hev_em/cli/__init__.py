@@ -31,6 +31,12 @@ from hev_em.cli.common import (
     _user_errors,
     _vehicle,
 )
+from hev_em.cli.mismatch import (
+    _controller_model,
+    _mismatch_extra,
+    _sensor,
+    add_mismatch_options,
+)
 from hev_em.cli.studies import add_study_commands
 from hev_em.strategy.factory import STRATEGIES
 
@@ -54,6 +60,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from hev_em.strategy.factory import make_strategy
 
     model, demand = _model_and_demand(args)
+    controller = _controller_model(args, model)
     if args.soe0 is not None and not (model.battery.soe_min <= args.soe0 <= model.battery.soe_max):
         raise CliError(
             f"--soe0 {args.soe0}: outside the SOE window "
@@ -61,12 +68,15 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         )
     if args.strategy != "ecms" and args.lambda_gpj is not None:
         raise CliError("--lambda applies to --strategy ecms only")
-    strategy = make_strategy(model, args.strategy, args.lambda_gpj, args.modes)
+    strategy = make_strategy(controller, args.strategy, args.lambda_gpj, args.modes)
+    sensor = _sensor(args)
     out, record = _out_dir(args), _record_path(args)  # both fine, or nothing is written
     t0 = time.perf_counter()
-    run = simulate(model, demand, strategy, soe0=args.soe0)
+    e_cap = controller.battery.e_cap_j
+    run = simulate(model, demand, strategy, args.soe0, None, sensor, e_cap)
     wall = time.perf_counter() - t0
     run.extra.update({"modes": args.modes.label() if args.modes else "all", "wall_s": wall})
+    run.extra.update(_mismatch_extra(args, model, controller, sensor))
     summary = run.summary()
     if out is not None:
         from hev_em.analysis.plots import plot_run
@@ -268,6 +278,7 @@ def build_parser() -> argparse.ArgumentParser:
         "such as MA,C (Sim5), MO,R (Sim6), MO,C (Sim7)",
     )
     p.add_argument("--soe0", type=_fraction, default=None, help="initial SOE (default: config)")
+    add_mismatch_options(p)
     p.add_argument(
         "--record",
         metavar="MCAP",

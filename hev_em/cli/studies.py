@@ -35,6 +35,53 @@ def _add_validate(sub: Any) -> None:
     p.add_argument("--dp-resolution", type=_positive_float, default=5e-4, help="DP SOE step")
 
 
+def cmd_robustness(args: argparse.Namespace) -> int:
+    """The nominal controller on perturbed cars (hev_em.analysis.robustness): the table."""
+    import json
+    import sys
+
+    from hev_em.analysis.robustness import DEFAULT_CYCLES, Study, markdown
+    from hev_em.cli.common import _finite, _vehicle
+    from hev_em.sim.run import write_text_atomic
+
+    vehicle = _vehicle(args.vehicle)
+    cycles = args.cycle or list(DEFAULT_CYCLES)
+    out = _out_dir(args)
+    progress = None if args.json else lambda label: print(f"... {label}", file=sys.stderr)
+    rows = Study(vehicle, cycles, dp=not args.no_dp, progress=progress).rows()
+    md = markdown(vehicle.name, rows)
+    obj = {
+        "vehicle": vehicle.name,
+        "cycles": cycles,
+        "rows": [
+            {
+                "perturbation": p.label,
+                "overrides": p.overrides,
+                "soe_sensor": {"bias": p.sensor.bias, "sigma": p.sensor.sigma},
+                "cells": [c.as_dict() for c in cells],
+            }
+            for p, cells in rows
+        ],
+    }
+    if out is not None:
+        write_text_atomic(out / "robustness.md", md + "\n")
+        write_text_atomic(out / "result.json", json.dumps(_finite(obj), indent=2) + "\n")
+    _emit(args, obj, md)
+    return 0
+
+
+def _add_robustness(sub: Any) -> None:
+    text = "the nominal controller on perturbed cars: fuel, SOE, clamps against DP"
+    p = sub.add_parser("robustness", help=text, description=text)
+    p.set_defaults(func=cmd_robustness)
+    p.add_argument("--vehicle", metavar="YAML", help="the nominal vehicle (default: the P-HEV)")
+    p.add_argument("--cycle", action="append", help="repeatable (default: nedc, wltc3b, ftp75)")
+    p.add_argument("--no-dp", action="store_true", help="leave out DP on the true car")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--out", metavar="DIR", help="write robustness.md and result.json")
+
+
 def add_study_commands(sub: Any) -> None:
     """Register validate and robustness on the subparsers ``sub``."""
     _add_validate(sub)
+    _add_robustness(sub)

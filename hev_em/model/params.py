@@ -58,11 +58,16 @@ class TransmissionParams(_Strict):
         return self
 
 
+#: alpha h_f >= 2: no engine turns more than half its marginal fuel power into work. The
+#: paper's engines lie in [2.4, 4.0] (sec. III); a perturbed or a better engine may lie below.
+ALPHA_HF_MIN = 2.0
+
+
 class EngineParams(_Strict):
     """ICE fuel map in the piecewise-affine form of eq. (33), tabulated over speed.
 
     Slopes are given as alpha*h_f (dimensionless: fuel power per crankshaft
-    power); the paper states 2.4 <= alpha_j*h_f <= 4.0.
+    power); the paper states 2.4 <= alpha_j*h_f <= 4.0, the schema takes [2.0, 4.0].
     """
 
     h_f_jpg: float = Field(gt=30000.0, lt=50000.0)  # lower heating value, J/g
@@ -86,8 +91,8 @@ class EngineParams(_Strict):
         if self.idle_speed_radps < self.speed_radps[0]:
             raise ValueError("idle_speed_radps: lies below the first speed_radps entry")
         for a1, a2 in zip(self.alpha1_hf, self.alpha2_hf, strict=True):
-            if not (2.4 <= a1 <= 4.0 and 2.4 <= a2 <= 4.0):
-                raise ValueError("alpha1_hf/alpha2_hf: must lie in [2.4, 4.0] (paper, sec. III)")
+            if not (ALPHA_HF_MIN <= a1 <= 4.0 and ALPHA_HF_MIN <= a2 <= 4.0):
+                raise ValueError(f"alpha1_hf/alpha2_hf: must lie in [{ALPHA_HF_MIN}, 4.0]")
             if a2 < a1:
                 raise ValueError("alpha2_hf: must be >= alpha1_hf (convex fuel map)")
         if any(not (0.0 < f < 5.0) for f in self.f1_gps):

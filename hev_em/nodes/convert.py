@@ -18,6 +18,7 @@ from hev_em.model.battery import Battery
 from hev_em.model.demand import Demand
 from hev_em.sim.plant import PlantStep
 from hev_em.strategy.controller import Command
+from hev_em.strategy.soe_reading import controller_e_s_j
 from hev_em_msgs.msg import DriveDemand, EmCommand, PlantState, StorageState
 
 #: DriveDemand fields that must be finite floats for the law to use them.
@@ -88,18 +89,21 @@ def storage_to_msg(step: int, t_s: float, e_s_j: float, battery: Battery) -> Sto
     return to_msg(STORAGE, StorageState(), Storage.of(step, t_s, e_s_j, battery))
 
 
-def e_s_from_msg(msg: StorageState) -> float:
-    """E_s [J], the one field the strategy reads (float64 unchanged)."""
-    return msg.e_s_j
+def e_s_from_msg(msg: StorageState, battery: Battery) -> float:
+    """E_s [J] in the controller's model of `battery` (hev_em.strategy.soe_reading): the
+    message's float64 unchanged when the capacities agree."""
+    return controller_e_s_j(msg.e_s_j, msg.soe, msg.e_cap_j, battery.e_cap_j)
 
 
 def storage_problem(msg: StorageState, battery: Battery) -> str:
-    """Why the state cannot be used ('' if it can): non-finite, or SOE outside [0, 1]."""
-    if not (math.isfinite(msg.e_s_j) and math.isfinite(msg.soe)):
-        return "non-finite e_s_j or soe"
+    """Why the state cannot be used ('' if it can): non-finite, SOE outside [0, 1], or E_s
+    outside [0, E_cap] of the battery it reports on (or of the model's, if it gives none)."""
+    if not all(math.isfinite(x) for x in (msg.e_s_j, msg.soe, msg.e_cap_j)):
+        return "non-finite e_s_j, soe or e_cap_j"
     if not 0.0 <= msg.soe <= 1.0:
         return f"soe {msg.soe!r} outside [0, 1]"
-    if not 0.0 <= battery.soe(msg.e_s_j) <= 1.0:
+    e_cap = msg.e_cap_j if msg.e_cap_j > 0.0 else battery.e_cap_j
+    if not 0.0 <= msg.e_s_j <= e_cap:
         return f"e_s_j {msg.e_s_j!r} outside [0, E_cap]"
     return ""
 

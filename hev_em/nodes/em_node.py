@@ -206,7 +206,9 @@ class EmNode(Node):
         if smsg is None:
             self._reply_safe(dmsg)  # already counted by _on_battery (e_s_j unknown)
             return
-        cmd = self.strategy.step(convert.demand_from_msg(dmsg), convert.e_s_from_msg(smsg))
+        cmd = self.strategy.step(
+            convert.demand_from_msg(dmsg), convert.e_s_from_msg(smsg, self.model.battery)
+        )
         self.lambda_gpj = cmd.lambda_gpj
         self._publish(cmd, dmsg)
 

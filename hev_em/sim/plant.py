@@ -1,8 +1,12 @@
 """The plant: apply a command to the vehicle for one step, never refusing.
 
-A command that is missing, non-finite or infeasible gets the safe fallback
-(engine on, battery idle); one slightly outside its bounds is clamped. Both
-are reported, so the record says what really happened.
+A command outside the car's bounds is clamped onto the nearest one it can follow; an
+engine-off command the car cannot meet at all (its MG and battery give less than the drive
+asks: a controller whose model is not the car) is projected onto the engine-on command of
+the nearest P_s, the engine taking the rest (docs/model_mismatch.md). Both are clamps, with
+the MG power they moved. A missing or non-finite command, or one no engine state can serve,
+gets the safe fallback (engine on, battery idle). All are reported, so the record says what
+really happened.
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ class PlantStep:
     fallback: bool
     reason: str  # why the fallback or the clamp, '' if neither
     shortfall_w: float = 0.0  # drive-train power of P_d not delivered (docs/shortfall.md)
+    moved_w: float = 0.0  # MG power a clamp moved to the engine or the brakes (0: none)
 
 
 class Plant:
@@ -63,15 +68,19 @@ class Plant:
         fallback = False
         clamped = False
         applied = None
+        asked: Actuators | None = None
         if engine_on is None or p_em_w is None:
             reason, fallback = "no command", True
         elif not all(math.isfinite(x) for x in (p_em_w, p_em1_w, p_em2_w)):
             reason, fallback = "non-finite MG power", True
         else:
-            applied = m.apply(d, self.e_s_j, engine_on, Actuators(p_em_w, p_em1_w, p_em2_w))
+            asked = Actuators(p_em_w, p_em1_w, p_em2_w)
+            applied = m.apply(d, self.e_s_j, engine_on, asked)
             if applied is None:
-                state = "on" if engine_on else "off"
-                reason, fallback = f"engine-{state} command infeasible", True
+                applied = self._engine_on_nearest(d, asked, engine_on)
+                engine_on = True
+            if applied is None:
+                reason, fallback = "no engine state can follow the command", True
         if applied is None:
             act, clamped = m.safe_actuators(d, self.e_s_j)
             engine_on = True
@@ -101,4 +110,33 @@ class Plant:
             fallback,
             reason,
             m.shortfall_w(d, flow),
+            0.0 if asked is None or fallback or not clamped else _moved_w(asked, flow),
         )
+
+    def _engine_on_nearest(
+        self, d: Demand, asked: Actuators, engine_on: bool
+    ) -> tuple[PowerFlow, bool, str] | None:
+        """The engine-on command of the P_s nearest the one asked for, when the car cannot
+        follow the command in its own engine state or near its own point: the MG and battery
+        give what they can, the engine the rest (flagged as a clamp)."""
+        m = self.model
+        limits = m.engine_on_context(d).limits_w(self.e_s_j)
+        if limits is None:
+            return None
+        p_s_asked = m.flow_of(d, engine_on, asked).p_s_w
+        p_s = min(max(p_s_asked, limits[0]), limits[1])
+        applied = m.apply(d, self.e_s_j, True, m.actuators(d, True, p_s))
+        if applied is None:
+            return None
+        state = "off" if not engine_on else "on there"
+        why = (
+            f"engine {state} infeasible for this car (P_s {p_s_asked:.1f} W): "
+            f"engine on at P_s {applied[0].p_s_w:.1f} W"
+        )
+        return applied[0], True, why
+
+
+def _moved_w(asked: Actuators, flow: PowerFlow) -> float:
+    """Mechanical MG power the plant did not apply as asked (|dP_em1| + |dP_em2| for two MGs)."""
+    two = abs(flow.p_em1_w - asked.p_em1_w) + abs(flow.p_em2_w - asked.p_em2_w)
+    return max(abs(flow.p_em_w - asked.p_em_w), two)

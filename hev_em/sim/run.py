@@ -117,6 +117,17 @@ class Run:
             "shortfall_max_speed_mps": float(np.max(v)) if v is not None and v.size else 0.0,
         }
 
+    def clamp_moved(self) -> dict[str, float]:
+        """MG power the plant's clamps moved to the engine or the brakes: energy (J) and the
+        largest power (W); zeros for a run without the signal (a recording)."""
+        p = self.signals.get("p_moved_w")
+        if p is None or p.size == 0:
+            return {"clamp_moved_energy_j": 0.0, "clamp_moved_max_w": 0.0}
+        return {
+            "clamp_moved_energy_j": float(np.sum(p * self.dt_s())),
+            "clamp_moved_max_w": float(np.max(p)),
+        }
+
     def summary(self) -> dict[str, Any]:
         """result.json: the figures of the run."""
         dt = self.dt_s()
@@ -141,6 +152,7 @@ class Run:
             "engine_on_s": float(np.sum(self.signals["engine_on"] * dt)),
             "clamped_steps": int(np.sum(self.signals["clamped"])),
             "fallback_steps": int(np.sum(self.signals["fallback"])),
+            **self.clamp_moved(),
             **self.shortfall(),
         }
         out.update(self.extra)

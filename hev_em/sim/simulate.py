@@ -1,6 +1,8 @@
 """The offline runner: plant step and strategy step in a loop over a cycle.
 
-The ROS closed loop calls the very same two step functions, one per node.
+The ROS closed loop calls the very same two step functions, one per node. The strategy may
+carry a model of another car than the plant's (``--controller-vehicle``); it reads the
+battery through the BMS sensor (sim/sensor.py) as em_node reads StorageState.
 """
 
 from __future__ import annotations
@@ -13,7 +15,9 @@ from hev_em.model.demand import DemandSeries
 from hev_em.model.topology import Topology
 from hev_em.sim.plant import Plant
 from hev_em.sim.run import COLUMNS, Run, speed_deficit_mps
+from hev_em.sim.sensor import SoeSensor
 from hev_em.strategy.controller import Strategy
+from hev_em.strategy.soe_reading import controller_e_s_j
 
 
 def simulate(
@@ -22,17 +26,29 @@ def simulate(
     strategy: Strategy,
     soe0: float | None = None,
     extra: dict[str, Any] | None = None,
+    sensor: SoeSensor | None = None,
+    controller_e_cap_j: float | None = None,
 ) -> Run:
-    """Run `strategy` over the whole demand series; returns every signal."""
+    """Run `strategy` over the whole demand series; returns every signal.
+
+    ``controller_e_cap_j`` is the capacity of the strategy's model (default: the car's).
+    """
     plant = Plant(model, soe0)
     strategy.reset()
+    sensor = sensor or SoeSensor()
+    e_cap = model.battery.e_cap_j
+    e_cap_ctrl = e_cap if controller_e_cap_j is None else controller_e_cap_j
     rows = []
     short = []
+    moved = []
     for d in demand.steps():
-        cmd = strategy.step(d, plant.e_s_j)
+        e_s_rx = sensor.read_e_s_j(d.step, plant.e_s_j, e_cap)
+        e_s = controller_e_s_j(e_s_rx, model.battery.soe(e_s_rx), e_cap, e_cap_ctrl)
+        cmd = strategy.step(d, e_s)
         s = plant.step(d, cmd.engine_on, cmd.p_em_w, cmd.p_em1_w, cmd.p_em2_w)
         f = s.flow
         short.append(s.shortfall_w)
+        moved.append(s.moved_w)
         rows.append(
             (
                 d.step,
@@ -64,6 +80,7 @@ def simulate(
     signals = {c: table[:, i].copy() for i, c in enumerate(COLUMNS)}
     v = model.vehicle
     signals["p_short_w"] = np.array(short, dtype=np.float64)
+    signals["p_moved_w"] = np.array(moved, dtype=np.float64)
     signals["v_short_mps"] = speed_deficit_mps(
         signals["p_short_w"],
         signals["v_mps"],

@@ -124,3 +124,55 @@ def test_lockstep_other_topologies_carry_both_mg_set_points(
     assert ros["fallbacks"] == 0
     assert ros["fuel_total_g"] == offline.fuel_g
     assert ros["e_s_end_j"] == offline.e_s_end_j
+
+
+def test_lockstep_mismatched_car_equals_simulate_with_controller_vehicle(
+    rclpy_context: Any, executor: Any, tmp_path: Any
+) -> None:
+    """em_node on the nominal P-HEV drives a heavier, worn car with a smaller battery and is
+    told a biased, noisy SOE: the loop equals simulate(car, controller, sensor), bit for bit,
+    and mismatch alone causes clamps, never a fallback (docs/model_mismatch.md)."""
+    import yaml
+
+    from hev_em.model.factory import make_topology
+    from hev_em.model.overrides import with_overrides
+    from hev_em.model.params import default_vehicle_path, load_vehicle
+    from hev_em.sim.sensor import SoeSensor
+
+    nominal = load_vehicle(default_vehicle_path())
+    worn = {
+        "chassis.mass_kg": 1700.0,
+        "battery.eta_bat": 0.80,
+        "battery.e_cap_j": 1.8e6,
+        "motor_generator.eta_mm": 0.76,
+        "motor_generator.eta_gm": 0.76,
+    }
+    car = with_overrides(nominal, worn, "p_hev_worn")
+    car_file = tmp_path / "worn.yaml"
+    car_file.write_text(yaml.safe_dump(car.model_dump()), encoding="utf-8")
+    sensor = SoeSensor(0.01, 0.003, 7)
+    plant = _run(
+        rclpy_context,
+        executor,
+        {"vehicle": str(default_vehicle_path())},
+        {
+            "vehicle": str(car_file),
+            "soe_bias": sensor.bias,
+            "soe_noise_sigma": sensor.sigma,
+            "soe_noise_seed": sensor.seed,
+        },
+        60.0,
+    )
+    car_model, ctrl = make_topology(car), make_topology(nominal)
+    offline = simulate(
+        car_model,
+        demand_series(car, load_cycle("nedc")),
+        make_strategy(ctrl, "ecms-pi"),
+        sensor=sensor,
+        controller_e_cap_j=ctrl.battery.e_cap_j,
+    )
+    ros = plant.summary()
+    assert ros["fallbacks"] == 0 and offline.summary()["fallback_steps"] == 0
+    assert ros["clamps"] == offline.summary()["clamped_steps"] > 0
+    assert ros["fuel_total_g"] == offline.fuel_g
+    assert ros["e_s_end_j"] == offline.e_s_end_j

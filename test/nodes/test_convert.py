@@ -38,13 +38,14 @@ def test_storage_carries_e_s_exactly(model: ParallelHybrid) -> None:
     e_s = 0.1 + 1.5e6 / 3.0  # a value with a full mantissa
     msg = _serialized_round_trip(convert.storage_to_msg(7, 7.0, e_s, model.battery))
     assert isinstance(msg, StorageState)
-    assert _bits(convert.e_s_from_msg(msg)) == _bits(e_s)
+    assert _bits(convert.e_s_from_msg(msg, model.battery)) == _bits(e_s)
     assert msg.step == 7 and msg.soe == model.battery.soe(e_s)
     assert convert.storage_problem(msg, model.battery) == ""
 
 
 @pytest.mark.parametrize(
-    ("field", "value"), [("soe", 1.5), ("soe", -0.1), ("soe", math.nan), ("e_s_j", math.inf)]
+    ("field", "value"),
+    [("soe", 1.5), ("soe", -0.1), ("soe", math.nan), ("e_s_j", math.inf), ("e_s_j", 3e6)],
 )
 def test_storage_problems_are_named(model: ParallelHybrid, field: str, value: float) -> None:
     msg = convert.storage_to_msg(0, 0.0, 1e6, model.battery)
