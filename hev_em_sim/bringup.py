@@ -82,6 +82,22 @@ def _drain(exe: Any, logger: Any, n_steps: int, timeout_s: float = 5.0) -> None:
             return
 
 
+def _check_same_topology(car_file: str, controller_file: str) -> None:
+    """em_node's model must be of the car's topology (NodeConfigError names both)."""
+    from hev_em.model.params import ConfigError, load_vehicle
+    from hev_em.nodes.node_params import NodeConfigError
+
+    try:
+        car, ctrl = load_vehicle(car_file), load_vehicle(controller_file)
+    except ConfigError as exc:
+        raise NodeConfigError(str(exc)) from None
+    if car.topology != ctrl.topology:
+        raise NodeConfigError(
+            f"--controller-vehicle {controller_file}: a {ctrl.topology} vehicle cannot "
+            f"control the {car.topology} car {car.name}"
+        )
+
+
 def run_closed_loop(
     context: Any = None,
     *,
@@ -109,6 +125,8 @@ def run_closed_loop(
     from hev_em.nodes.em_node import EmNode
     from hev_em_sim.plant_sim_node import PlantSimNode
 
+    if controller_vehicle:
+        _check_same_topology(vehicle or str(default_vehicle_path()), controller_vehicle)
     em_params = [
         Parameter("vehicle", value=controller_vehicle or vehicle),
         Parameter("strategy", value=strategy),
