@@ -254,7 +254,8 @@ def test_powers_from_engine_point_realise_the_envelope_point() -> None:
 def test_a_ring_power_that_rounds_to_zero_is_applied_not_refused() -> None:
     """Creeping at 0.25 m/s with P_d ~ 2e-6 W: the law's idle point has a ring power below
     ZERO_RING_W, so the set carries no torque and the ~2e-6 W it asks of MG1 is rounding.
-    The plant applies it (MG1 at 0) instead of refusing it into the fallback."""
+    The plant applies the command as it is (so its P_s is the law's) instead of refusing it
+    into the fallback."""
     d = Demand(
         0, 0.0, 1.0, 0.25, 0.0, 0.0, 1, 3.4275000000000007, 5.646090228096027e-07,
         1.9351974256799138e-06, 0.0, 104.7, False,
@@ -265,5 +266,6 @@ def test_a_ring_power_that_rounds_to_zero_is_applied_not_refused() -> None:
     applied = MODEL.apply(d, e_s, dec.engine_on, dec.actuators)
     assert applied is not None
     flow, clamped, _ = applied
-    assert not clamped and flow.engine_on and flow.p_em1_w == 0.0
+    assert not clamped and flow.engine_on and flow.p_em1_w == dec.actuators.p_em1_w
+    assert flow.p_s_w == pytest.approx(dec.p_s_w, abs=1e-9)
     assert flow.fuel_rate_gps == pytest.approx(dec.fuel_rate_gps, abs=1e-9)
