@@ -30,7 +30,7 @@ BUILD_INPUTS := $(ROOT)/package.xml $(ROOT)/setup.py $(ROOT)/setup.cfg $(ROOT)/r
                 $(shell find $(ROOT)/msg_defs -type f 2>/dev/null) $(wildcard $(ROOT)/config/*.yaml)
 # The pure core (README.md, "Architecture"): checked by mypy.
 CORE_PACKAGES := bag cycles model strategy sim messages dp analysis
-MYPY_PATHS := $(addprefix hev_em/,$(CORE_PACKAGES)) hev_em/api.py
+MYPY_PATHS := $(addprefix hev_em/,$(CORE_PACKAGES)) hev_em/api.py hev_em/share.py
 
 COLCON_BUILD = colcon build --paths "$(ROOT)" "$(ROOT)/msg_defs" --symlink-install \
                --cmake-args -DPython3_EXECUTABLE="$(VPY)" -DBUILD_TESTING=OFF

@@ -32,7 +32,8 @@ def offline(strategy: str) -> dict[str, float]:
     from hev_em.cycles import load_cycle
     from hev_em.model.demand import demand_series
     from hev_em.model.parallel_hybrid import ParallelHybrid
-    from hev_em.model.params import default_vehicle_path, load_vehicle
+    from hev_em.model.params import load_vehicle
+    from hev_em.share import default_vehicle_path
     from hev_em.sim.simulate import simulate
     from hev_em.strategy.factory import make_strategy
 

@@ -41,7 +41,8 @@ from hev_em.dp.grid import make_grid  # noqa: E402
 from hev_em.dp.reference import reference_value  # noqa: E402
 from hev_em.model.demand import DemandSeries, demand_series  # noqa: E402
 from hev_em.model.parallel_hybrid import ParallelHybrid  # noqa: E402
-from hev_em.model.params import default_vehicle_path, load_vehicle  # noqa: E402
+from hev_em.model.params import load_vehicle  # noqa: E402
+from hev_em.share import default_vehicle_path  # noqa: E402
 from hev_em.sim.simulate import simulate  # noqa: E402
 from hev_em.strategy.controller import EcmsStrategy  # noqa: E402
 from hev_em.strategy.lambda_control import ConstantLambda  # noqa: E402

@@ -15,7 +15,8 @@ import numpy as np
 from hev_em.cycles import load_cycle
 from hev_em.model.demand import demand_series
 from hev_em.model.parallel_hybrid import ParallelHybrid
-from hev_em.model.params import default_vehicle_path, load_vehicle
+from hev_em.model.params import load_vehicle
+from hev_em.share import default_vehicle_path
 from hev_em.sim.simulate import simulate
 from hev_em.strategy.controller import EcmsStrategy, pi_lambda_from_config
 from hev_em.strategy.ecms import EcmsLaw

@@ -21,8 +21,9 @@ from hev_em.dp import solve_dp as _solve_dp
 from hev_em.dp.result import Terminal
 from hev_em.model.demand import demand_series
 from hev_em.model.factory import make_topology
-from hev_em.model.params import VehicleParams, default_vehicle_path
+from hev_em.model.params import VehicleParams
 from hev_em.model.params import load_vehicle as _load_vehicle
+from hev_em.share import default_vehicle_path
 from hev_em.sim.run import Run
 from hev_em.sim.simulate import simulate as _simulate
 from hev_em.strategy.factory import make_strategy

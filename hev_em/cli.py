@@ -43,7 +43,8 @@ def _user_errors() -> tuple[type[BaseException], ...]:
 
 # -- shared helpers ------------------------------------------------------------------------------
 def _vehicle(path: str | None) -> Any:
-    from hev_em.model.params import default_vehicle_path, load_vehicle
+    from hev_em.model.params import load_vehicle
+    from hev_em.share import default_vehicle_path
 
     return load_vehicle(path if path else default_vehicle_path())
 

@@ -94,8 +94,8 @@ def run_closed_loop(
     import rclpy.executors
     from rclpy.parameter import Parameter
 
-    from hev_em.model.params import default_vehicle_path
     from hev_em.nodes.em_node import EmNode
+    from hev_em.share import default_vehicle_path
     from hev_em_sim.plant_sim_node import PlantSimNode
 
     em_params = [

@@ -17,10 +17,11 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from hev_em.messages.topics import markdown_table
-from hev_em.model.params import default_vehicle_path, load_vehicle
+from hev_em.model.params import load_vehicle
 from hev_em.nodes.em_node import PARAMS as EM_NODE
 from hev_em.nodes.mcap_logger_node import PARAMS as MCAP_LOGGER_NODE
 from hev_em.nodes.param_table import ParamTable
+from hev_em.share import default_vehicle_path
 from hev_em_sim.bag_player_node import PARAMS as BAG_PLAYER_NODE
 from hev_em_sim.plant_sim_node import PARAMS as PLANT_SIM_NODE
 

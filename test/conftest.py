@@ -103,7 +103,8 @@ def spin_until() -> Callable[..., bool]:
 # -- the pure model: the default vehicle and its NEDC demand (shared by the core suites) ----------
 @pytest.fixture(scope="session")
 def vehicle() -> Any:
-    from hev_em.model.params import default_vehicle_path, load_vehicle
+    from hev_em.model.params import load_vehicle
+    from hev_em.share import default_vehicle_path
 
     return load_vehicle(default_vehicle_path())
 

@@ -21,8 +21,9 @@ from hev_em.model import identity
 from hev_em.model.demand import DemandSeries
 from hev_em.model.factory import make_topology
 from hev_em.model.identity import VehicleIdentity
-from hev_em.model.params import VehicleParams, default_vehicle_path, load_vehicle
+from hev_em.model.params import VehicleParams, load_vehicle
 from hev_em.model.topology import Topology
+from hev_em.share import default_vehicle_path
 from hev_em.sim.run import Run
 
 DEMAND = topics.DRIVE_DEMAND

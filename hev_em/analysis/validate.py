@@ -42,10 +42,9 @@ class ValidateError(ValueError):
 
 def default_vehicle_paths() -> list[Path]:
     """The three bundled vehicles of config/, beside the default P-HEV."""
-    from hev_em.model.params import default_vehicle_path
+    from hev_em.share import config_path
 
-    cfg = default_vehicle_path().parent
-    return [cfg / name for name in DEFAULT_VEHICLES]
+    return [config_path(name) for name in DEFAULT_VEHICLES]
 
 
 def collect_drives(paths: Iterable[str | Path]) -> list[Path]:

@@ -264,15 +264,3 @@ def load_vehicle(path: str | Path) -> VehicleParams:
     except yaml.YAMLError as exc:
         raise ConfigError(f"{p}: not valid YAML ({exc})") from None
     return vehicle_from_dict(data, str(p))
-
-
-def default_vehicle_path() -> Path:
-    """The bundled default P-HEV, `config/p_hev_midsize.yaml`."""
-    here = Path(__file__).resolve()
-    for root in (here.parents[2], here.parents[1]):
-        candidate = root / "config" / "p_hev_midsize.yaml"
-        if candidate.is_file():
-            return candidate
-    from importlib.resources import files
-
-    return Path(str(files("hev_em").joinpath("config/p_hev_midsize.yaml")))

@@ -19,8 +19,9 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.node import Node
 
 from hev_em.model.factory import make_topology
-from hev_em.model.params import ConfigError, default_vehicle_path, load_vehicle
+from hev_em.model.params import ConfigError, load_vehicle
 from hev_em.nodes.param_table import VEHICLE, Param, ParamTable, parser
+from hev_em.share import default_vehicle_path
 
 #: Exit code of a node that refused to start because of its parameters.
 EXIT_CONFIG = 2
@@ -148,7 +149,7 @@ def _load_vehicle(path: str) -> tuple[Any, Any]:
     try:
         vehicle = load_vehicle(path or default_vehicle_path())
         return vehicle, make_topology(vehicle)
-    except ConfigError as exc:
+    except (ConfigError, OSError) as exc:  # OSError: no data files (hev_em.share)
         raise NodeConfigError(f"parameter 'vehicle': {exc}") from None
 
 

@@ -62,7 +62,8 @@ def test_paper_column_and_lambda_are_na_where_they_do_not_apply() -> None:
     from hev_em.cycles.cycle import Cycle
     from hev_em.model.demand import demand_series
     from hev_em.model.factory import make_topology
-    from hev_em.model.params import default_vehicle_path, load_vehicle
+    from hev_em.model.params import load_vehicle
+    from hev_em.share import default_vehicle_path
     from hev_em.sim.simulate import simulate
     from hev_em.strategy.controller import BaselineStrategy
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from hev_em.cli import main
-from hev_em.model.params import default_vehicle_path
+from hev_em.share import default_vehicle_path
 
 S_HEV = str(default_vehicle_path().parent / "s_hev.yaml")
 

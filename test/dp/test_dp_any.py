@@ -10,7 +10,8 @@ from hev_em.cycles.cycle import Cycle
 from hev_em.dp import DpInfeasibleError, solve_dp
 from hev_em.model.demand import demand_series
 from hev_em.model.factory import make_topology
-from hev_em.model.params import default_vehicle_path, load_vehicle
+from hev_em.model.params import load_vehicle
+from hev_em.share import default_vehicle_path
 from hev_em.sim.simulate import simulate
 from hev_em.strategy.controller import BaselineStrategy
 

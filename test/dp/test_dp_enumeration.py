@@ -24,7 +24,8 @@ from hev_em.dp.backward import solve_backward
 from hev_em.dp.grid import Grid, make_grid
 from hev_em.model.demand import demand_series
 from hev_em.model.parallel_hybrid import ParallelHybrid
-from hev_em.model.params import default_vehicle_path, load_vehicle
+from hev_em.model.params import load_vehicle
+from hev_em.share import default_vehicle_path
 from hev_em.strategy.ecms import EcmsLaw
 
 #: A landing this close below a node counts as on it (the DP snaps at 1e-7 steps).

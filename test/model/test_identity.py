@@ -11,7 +11,8 @@ import yaml
 
 from hev_em.model import identity
 from hev_em.model.identity import VehicleIdentity
-from hev_em.model.params import ConfigError, default_vehicle_path, load_vehicle, vehicle_from_dict
+from hev_em.model.params import ConfigError, load_vehicle, vehicle_from_dict
+from hev_em.share import default_vehicle_path
 
 CONFIG = Path(__file__).resolve().parents[2] / "config"
 

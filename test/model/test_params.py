@@ -8,7 +8,8 @@ from typing import Any
 import pytest
 import yaml
 
-from hev_em.model.params import ConfigError, default_vehicle_path, load_vehicle, vehicle_from_dict
+from hev_em.model.params import ConfigError, load_vehicle, vehicle_from_dict
+from hev_em.share import default_vehicle_path
 
 
 def _data() -> dict[str, Any]:

@@ -27,7 +27,7 @@ from reliability_helpers import write_cycle_csv
 
 from hev_em.bag import BagWriter, schema_text
 from hev_em.cli import main
-from hev_em.model.params import default_vehicle_path
+from hev_em.share import default_vehicle_path
 
 SHORT_SPEEDS = [0.0, 1.0, 3.0, 5.0, 6.0, 6.0, 4.0, 2.0, 0.0, 0.0]
 

@@ -7,7 +7,8 @@ from __future__ import annotations
 
 from hev_em.model.demand import Demand
 from hev_em.model.parallel_hybrid import ParallelHybrid
-from hev_em.model.params import default_vehicle_path, load_vehicle
+from hev_em.model.params import load_vehicle
+from hev_em.share import default_vehicle_path
 from hev_em.strategy.ecms import EcmsLaw
 from hev_em.strategy.modes import Mode, ModeSet
 

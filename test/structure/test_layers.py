@@ -14,6 +14,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 #: Bottom to top. A package's rank bounds what it may import.
 LAYERS: tuple[tuple[str, ...], ...] = (
+    ("hev_em.share",),
     ("hev_em.bag",),
     ("hev_em.cycles",),
     ("hev_em.model",),
