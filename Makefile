@@ -27,20 +27,29 @@ REQUIREMENTS := $(wildcard $(ROOT)/requirements/*.txt)
 # Inputs of the colcon build. Python sources are not among them: hev_em is built with
 # --symlink-install (setup.py develop), so edits to .py files need no rebuild.
 BUILD_INPUTS := $(ROOT)/package.xml $(ROOT)/setup.py $(ROOT)/setup.cfg $(ROOT)/resource/hev_em \
-                $(shell find $(ROOT)/msg_defs -type f 2>/dev/null) $(wildcard $(ROOT)/config/*.yaml)
+                $(shell find $(ROOT)/msg_defs -type f 2>/dev/null) $(wildcard $(ROOT)/config/*.yaml) \
+                $(wildcard $(ROOT)/launch/*.launch.py)
 # The pure core (README.md, "Architecture"): checked by mypy.
 CORE_PACKAGES := bag cycles model strategy sim messages dp analysis
 MYPY_PATHS := $(addprefix hev_em/,$(CORE_PACKAGES)) hev_em/api.py hev_em/share.py
 
-COLCON_BUILD = colcon build --paths "$(ROOT)" "$(ROOT)/msg_defs" --symlink-install \
-               --cmake-args -DPython3_EXECUTABLE="$(VPY)" -DBUILD_TESTING=OFF
+COLCON_PATHS := "$(ROOT)" "$(ROOT)/msg_defs"
+COLCON_ARGS  := --cmake-args -DPython3_EXECUTABLE="$(VPY)" -DBUILD_TESTING=OFF
+COLCON_BUILD = colcon build --paths $(COLCON_PATHS) --symlink-install $(COLCON_ARGS)
 
-.PHONY: help setup build test lint typecheck pytest demo clean distclean
+# A plain (copying) build, the layout of an apt or .deb install, into $(PLAIN_DIR) (build/,
+# install/, log/; the checkout is not written). test/install builds hev_em alone this way
+# (PLAIN_PATHS=<checkout>), on the hev_em_msgs of the environment it runs in.
+PLAIN_DIR   ?= $(ROOT)/out/plain
+PLAIN_PATHS ?= $(COLCON_PATHS)
+
+.PHONY: help setup build plain-build test lint typecheck pytest demo clean distclean
 
 help:
 	@echo "make setup   create .venv, install the pinned wheels, build the workspace (idempotent)"
 	@echo "make test    set up, then ruff, mypy and pytest"
 	@echo "make demo    set up, run the ROS closed loop on NEDC, record it, compare with DP"
+	@echo "make plain-build  a copying colcon build into PLAIN_DIR (default out/plain)"
 	@echo "make clean   remove build/ install/ log/ (distclean: also .venv and .stamps)"
 	@echo "then: source ./env.sh"
 
@@ -70,6 +79,12 @@ $(STAMPS)/build: $(STAMPS)/pip $(BUILD_INPUTS)
 build:
 	@rm -f "$(STAMPS)/build"
 	@$(MAKE) --no-print-directory setup
+
+plain-build: $(STAMPS)/pip
+	@mkdir -p "$(PLAIN_DIR)"
+	cd "$(PLAIN_DIR)" && source "$(VENV)/bin/activate" \
+	  && colcon --log-base "$(PLAIN_DIR)/log" build --paths $(PLAIN_PATHS) \
+	     --build-base "$(PLAIN_DIR)/build" --install-base "$(PLAIN_DIR)/install" $(COLCON_ARGS)
 
 lint: setup
 	cd "$(ROOT)" && "$(VENV)/bin/ruff" check . && "$(VENV)/bin/ruff" format --check .

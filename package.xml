@@ -11,17 +11,41 @@
   <maintainer email="dev@hev-em.org">hev_em developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- Every key is a rosdep key. The pinned versions are requirements/*.txt.
+       Keys ending in -pip install from PyPI: rosdep/python.yaml in this package defines
+       the ones rosdep's public database may lack (README, "Install with ROS 2 from apt").
+       pydantic: the v2 API is needed (BaseModel.model_validate, ConfigDict, model_validator);
+       Ubuntu 24.04 (noble) ships python3-pydantic 1.10 (Debian 12: 1.10.4), the v1 API, so
+       the apt key python3-pydantic does not serve and python3-pydantic-pip (pydantic 2) does.
+       mcap, mcap-ros2-support and rosbags have no apt package on noble: -pip keys too. -->
+  <buildtool_depend>ament_python</buildtool_depend>
+
   <depend>rclpy</depend>
   <depend>std_msgs</depend>
   <depend>diagnostic_msgs</depend>
   <depend>rosgraph_msgs</depend>
+  <depend>builtin_interfaces</depend>
+  <depend>rcl_interfaces</depend>
+  <depend>lifecycle_msgs</depend>
   <depend>hev_em_msgs</depend>
 
   <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-zstandard</exec_depend>
+  <exec_depend>python3-lz4</exec_depend>
+  <exec_depend>python3-pydantic-pip</exec_depend>
+  <exec_depend>python3-mcap-pip</exec_depend>
+  <exec_depend>python3-mcap-ros2-support-pip</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -36,7 +36,9 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE_NAME]),
         ("share/" + PACKAGE_NAME, ["package.xml"]),
+        # The data files hev_em.share finds at run time: vehicles, node parameter files, launch.
         ("share/" + PACKAGE_NAME + "/config", sorted(glob("config/*.yaml"))),
+        ("share/" + PACKAGE_NAME + "/launch", sorted(glob("launch/*.launch.py"))),
     ],
     install_requires=["setuptools"],
     zip_safe=False,

@@ -19,6 +19,24 @@ from typing import Any
 from hev_em.nodes.param_table import parser
 
 EXECUTORS = ("single", "multi")
+#: Each node's parameter-file option (as launch/hev_em.launch.py's *_params_file arguments).
+PARAMS_FILE_OPTIONS = {
+    "em_node": "--em-params-file",
+    "plant_sim_node": "--plant-params-file",
+    "mcap_logger_node": "--logger-params-file",
+}
+#: The options that set a node parameter: (option, node, parameter). One not given on the
+#: command line takes the first value a node's parameter file has for it.
+OPTION_PARAMS = (
+    ("vehicle", "em_node", "vehicle"),
+    ("vehicle", "plant_sim_node", "vehicle"),
+    ("strategy", "em_node", "strategy"),
+    ("lambda_gpj", "em_node", "lambda_gpj"),
+    ("modes", "em_node", "modes"),
+    ("cycle", "plant_sim_node", "cycle"),
+    ("mode", "plant_sim_node", "mode"),
+    ("rate_factor", "plant_sim_node", "rate_factor"),
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -51,7 +69,57 @@ def build_parser() -> argparse.ArgumentParser:
         "command timeout, which then falls back; see bench/results/closed_loop.md)",
     )
     p.add_argument("--json", action="store_true", help="print the summary as a JSON object")
+    for node, flag in PARAMS_FILE_OPTIONS.items():
+        p.add_argument(
+            flag,
+            metavar="YAML",
+            default=None,
+            help=f"ROS parameter file of {node} (as --params-file); the options above, "
+            "where given, win over it",
+        )
     return p
+
+
+def file_params(path: str | None, node: str) -> list[Any]:
+    """The rclpy Parameters a ROS parameter file sets for `node` ('/**', then its own key).
+
+    rcl's parser (``--params-file``, launch) reads 7e-05 as a float; YAML 1.1, which PyYAML
+    and so rclpy's parameter_dict_from_yaml_file follow, reads it as a string (no dot): the
+    loader here adds that one float form, so a file means the same to bringup and to a node."""
+    if not path:
+        return []
+    import re
+
+    import yaml
+    from rclpy.parameter import Parameter
+
+    class Loader(yaml.SafeLoader):
+        pass
+
+    exponent_float = re.compile(r"^[-+]?[0-9]+[eE][-+]?[0-9]+$")
+    Loader.add_implicit_resolver("tag:yaml.org,2002:float", exponent_float, list("-+0123456789"))
+
+    from hev_em.nodes.node_params import NodeConfigError
+
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = yaml.load(f, Loader=Loader)  # a SafeLoader
+    except (OSError, yaml.YAMLError) as exc:
+        text = getattr(exc, "strerror", None) or str(exc).splitlines()[0]
+        raise NodeConfigError(f"{path}: not a parameter file of {node} ({text})") from None
+    keys = [k for k in ("/**", node, f"/{node}") if isinstance(data, dict) and k in data]
+    if not keys:
+        raise NodeConfigError(f"{path}: no parameters for {node} (no '{node}:' or '/**:')")
+    values: dict[str, Any] = {}
+    for key in keys:
+        section = data[key].get("ros__parameters") if isinstance(data[key], dict) else None
+        if not isinstance(section, dict):
+            raise NodeConfigError(f"{path}: '{key}' has no ros__parameters mapping")
+        values.update(section)
+    try:
+        return [Parameter(name, value=value) for name, value in values.items()]
+    except (TypeError, ValueError) as exc:  # a nested mapping, a list of mixed types
+        raise NodeConfigError(f"{path}: {node}: {exc}") from None
 
 
 def _drain(exe: Any, logger: Any, n_steps: int, timeout_s: float = 5.0) -> None:
@@ -88,9 +156,11 @@ def run_closed_loop(
     rate_factor: float = 1.0,
     record: str | None = None,
     executor: str = "single",
+    params_files: dict[str, str] | None = None,
 ) -> dict[str, Any]:
     """Compose the nodes in `context` (initialised by the caller), run one cycle, return the
-    plant's summary. A bad parameter raises NodeConfigError."""
+    plant's summary. `params_files` maps a node name to its parameter file; the arguments
+    here win over it. A bad parameter raises NodeConfigError."""
     import rclpy.executors
     from rclpy.parameter import Parameter
 
@@ -112,6 +182,9 @@ def run_closed_loop(
         Parameter("rate_factor", value=float(rate_factor)),
         Parameter("min_subscribers", value=2 if record else 1),
     ]
+    files = params_files or {}
+    em_params = file_params(files.get("em_node"), "em_node") + em_params
+    plant_params = file_params(files.get("plant_sim_node"), "plant_sim_node") + plant_params
     if executor == "multi":
         exe: Any = rclpy.executors.MultiThreadedExecutor(context=context)
     else:
@@ -125,7 +198,8 @@ def run_closed_loop(
 
             logger = McapLoggerNode(
                 context=context,
-                parameter_overrides=[
+                parameter_overrides=file_params(files.get("mcap_logger_node"), "mcap_logger_node")
+                + [
                     Parameter("path", value=record),
                     Parameter("overwrite", value=True),
                     Parameter("vehicle", value=vehicle or str(default_vehicle_path())),
@@ -157,7 +231,15 @@ def run_closed_loop(
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``bringup``; ROS arguments (``--ros-args ...``) are left for rclpy."""
     args = list(sys.argv[1:] if argv is None else argv)
-    opts, rest = build_parser().parse_known_args(args)  # handles --help before any ROS import
+    p = build_parser()
+    opts, rest = p.parse_known_args(args)  # handles --help before any ROS import
+    given = {
+        a.dest
+        for a in p._actions
+        for o in a.option_strings
+        for x in args
+        if x == o or x.startswith(o + "=")
+    }
 
     import rclpy
     from rclpy.executors import ExternalShutdownException
@@ -165,6 +247,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     from hev_em.nodes.node_params import init_ros, run_node
 
     def body() -> int:
+        files = {n: getattr(opts, f[2:].replace("-", "_")) for n, f in PARAMS_FILE_OPTIONS.items()}
+        files = {n: f for n, f in files.items() if f}
+        for dest, node, name in OPTION_PARAMS:  # an option not given: the file's
+            from_file = {q.name: q.value for q in file_params(files.get(node), node)}
+            if dest not in given and name in from_file:
+                setattr(opts, dest, from_file[name])
+                given.add(dest)
         init_ros(["bringup", *rest])
         try:
             result = run_closed_loop(
@@ -177,6 +266,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 rate_factor=opts.rate_factor,
                 record=opts.record,
                 executor=opts.executor,
+                params_files=files,
             )
         except (KeyboardInterrupt, ExternalShutdownException):
             return 130
