@@ -163,7 +163,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         from hev_em.analysis.plots import plot_run
 
         run.write(out)
-        plot_run([run], out / "run.png", f"{run.strategy} on {run.cycle}")
+        plot_run([run], out / "run.png", run.strategy)
     if record is not None:
         from hev_em.analysis.recording import record_run
 
@@ -180,6 +180,10 @@ def _summary_text(s: dict[str, Any]) -> str:
         f"SOE {s['soe_start']:.4f} -> {s['soe_end']:.4f}; corrected {s['fuel_corrected_g']:.2f} g"
         f"\nmodes: {modes}"
     )
+
+
+#: The names of the runs of Table III's Fig. 5, one each in its title and legend.
+FIG5_LABELS = {"Sim3": "Sim3 (constant λ)", "Sim4": "Sim4 (PI λ)", "Sim2": "DP (Sim2)"}
 
 
 def cmd_table3(args: argparse.Namespace) -> int:
@@ -204,10 +208,13 @@ def cmd_table3(args: argparse.Namespace) -> int:
             out / "result.json", json.dumps(_finite({"rows": table}), indent=2) + "\n"
         )
         by = {r.name: r.run for r in rows}
-        shown = [by[n] for n in ("Sim3", "Sim4", "Sim2") if n in by]
-        for name, r in by.items():
-            r.strategy = name
-        plot_run(shown, out / "fig5.png", f"{demand.cycle_name}: Sim3, Sim4, DP")
+        shown = [n for n in ("Sim3", "Sim4", "Sim2") if n in by]
+        plot_run(
+            [by[n] for n in shown],
+            out / "fig5.png",
+            ", ".join(FIG5_LABELS[n] for n in shown),
+            [FIG5_LABELS[n] for n in shown],
+        )
     _emit(args, {"cycle": demand.cycle_name, "rows": table}, md)
     return 0
 

@@ -235,11 +235,8 @@ def compare_bag(
         recorded.write(out_dir / "run")
         dp_run = dp.to_run()
         dp_run.write(out_dir / "dp")
-        plot_run(
-            [recorded, dp_run],
-            out_dir / "fig5.png",
-            f"{demand.cycle_name}: recorded closed loop and DP",
-        )
+        names = ["recorded closed loop", "DP on the recorded demand"]
+        plot_run([recorded, dp_run], out_dir / "fig5.png", "recorded closed loop and DP", names)
     text = (
         f"{bag}: {demand.n_steps} steps, {demand.distance_m / 1e3:.3f} km\n"
         f"| run | fuel [g] | SOE end | fuel, SOE-corrected [g] |\n|---|---|---|---|\n"

@@ -318,19 +318,19 @@ def _bar(total: int) -> Iterator[Callable[[int], None] | None]:
 
 def plot_validation(val: Validation, path: Path) -> Path:
     """End-SOE error and gap to DP per drive, one marker series per vehicle."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from hev_em.analysis.plots import save_figure, style
 
     drives = list(dict.fromkeys(r["drive"] for r in val.rows))
     x = {d: i for i, d in enumerate(drives)}
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(max(7.0, 0.18 * len(drives) + 3), 6.5))
-    for veh in val.summary:
+    for i, veh in enumerate(val.summary):
         ok = [r for r in val.rows if r["vehicle"] == veh and r["error"] is None]
         xs = [x[r["drive"]] for r in ok]
-        ax1.plot(xs, [r["pi_soe_end"] - r["soe_ref"] for r in ok], "o", ms=4, label=veh)
-        ax2.plot(xs, [r["gap_pct"] for r in ok], "o", ms=4, label=veh)
+        kw = {"ls": "none", "marker": style(i).marker, "color": style(i).color, "ms": 4}
+        ax1.plot(xs, [r["pi_soe_end"] - r["soe_ref"] for r in ok], **kw, label=veh)
+        ax2.plot(xs, [r["gap_pct"] for r in ok], **kw, label=veh)
     for y in (-SOE_TOL, SOE_TOL):
         ax1.axhline(y, color="k", lw=0.6, ls="--")
     ax2.axhline(1.0, color="k", lw=0.6, ls="--")
@@ -342,8 +342,4 @@ def plot_validation(val: Validation, path: Path) -> Path:
     ax1.set_xticklabels([])
     ax1.legend(fontsize=7)
     fig.tight_layout()
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
-    return path
+    return save_figure(fig, path)
