@@ -21,8 +21,9 @@ from hev_em.model import identity
 from hev_em.model.demand import DemandSeries
 from hev_em.model.factory import make_topology
 from hev_em.model.identity import VehicleIdentity
-from hev_em.model.params import VehicleParams, default_vehicle_path, load_vehicle
+from hev_em.model.params import VehicleParams, load_vehicle
 from hev_em.model.topology import Topology
+from hev_em.share import default_vehicle_path
 from hev_em.sim.run import Run
 
 DEMAND = topics.DRIVE_DEMAND
@@ -234,11 +235,8 @@ def compare_bag(
         recorded.write(out_dir / "run")
         dp_run = dp.to_run()
         dp_run.write(out_dir / "dp")
-        plot_run(
-            [recorded, dp_run],
-            out_dir / "fig5.png",
-            f"{demand.cycle_name}: recorded closed loop and DP",
-        )
+        names = ["recorded closed loop", "DP on the recorded demand"]
+        plot_run([recorded, dp_run], out_dir / "fig5.png", "recorded closed loop and DP", names)
     text = (
         f"{bag}: {demand.n_steps} steps, {demand.distance_m / 1e3:.3f} km\n"
         f"| run | fuel [g] | SOE end | fuel, SOE-corrected [g] |\n|---|---|---|---|\n"

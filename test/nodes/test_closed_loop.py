@@ -136,7 +136,8 @@ def test_lockstep_mismatched_car_equals_simulate_with_controller_vehicle(
 
     from hev_em.model.factory import make_topology
     from hev_em.model.overrides import with_overrides
-    from hev_em.model.params import default_vehicle_path, load_vehicle
+    from hev_em.model.params import load_vehicle
+    from hev_em.share import default_vehicle_path
     from hev_em.sim.sensor import SoeSensor
 
     nominal = load_vehicle(default_vehicle_path())
