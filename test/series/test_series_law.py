@@ -121,15 +121,20 @@ def test_safe_command_and_demand_beyond_the_motor() -> None:
     assert clamped and act.p_em1_w == MODEL.p_gm_max_w
 
 
-def test_plant_falls_back_to_the_safe_command() -> None:
+def test_plant_projects_an_infeasible_engine_off_command_and_falls_back_without_one() -> None:
     from hev_em.sim.plant import Plant
 
     d = make_demand(20.0, 1000.0, 300.0)
     plant = Plant(MODEL, soe0=VEHICLE.battery.soe_min)
     s = plant.step(d, False, -20000.0, 0.0, -20000.0)  # MO at an empty battery
-    assert s.fallback and s.mode == Mode.FALLBACK and s.flow.engine_on
-    assert s.flow.p_b_w == pytest.approx(0.0, abs=1e-9) and not s.clamped
-    assert s.soe == pytest.approx(VEHICLE.battery.soe_min, abs=1e-12)
+    # Projected onto the engine-on command of the nearest P_s (docs/model_mismatch.md):
+    # the battery gives nothing, the engine all of it; a clamp, not a fallback.
+    assert not s.fallback and s.clamped and s.flow.engine_on and "engine off" in s.reason
+    assert s.flow.p_s_w == pytest.approx(0.0, abs=1e-6)
+    assert s.soe == pytest.approx(VEHICLE.battery.soe_min, abs=1e-9)
+    missing = Plant(MODEL, soe0=VEHICLE.battery.soe_min).step(d, None, None)
+    assert missing.fallback and missing.mode == Mode.FALLBACK and missing.flow.engine_on
+    assert missing.flow.p_b_w == pytest.approx(0.0, abs=1e-9) and not missing.clamped
     s = plant.step(d, True, 5000.0)  # a P-HEV style command: no machine set-points
     assert not s.fallback and s.clamped and "traction" in s.reason
     assert s.flow.p_em2_w == -20000.0
