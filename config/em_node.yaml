@@ -6,9 +6,13 @@ em_node:
   ros__parameters:
     vehicle: ""                   # vehicle YAML file; '' = the bundled config/p_hev_midsize.yaml
     strategy: "ecms-pi"           # the energy-management law; baseline | ecms | ecms-pi | ecms-api
-    lambda_gpj: 7.0e-5            # constant lambda of 'ecms' [g/J]; 0..0.001; default: the vehicle's strategy.lambda0_gpj
+    # lambda_gpj:                 # constant lambda of 'ecms' [g/J]; 0..0.001
+    #   unset: the vehicle's strategy.lambda0_gpj; set it to override the vehicle
     modes: "all"                  # modes the law may use: all | none | a list such as 'MA,C'
-    k_p_gpj: 0.0002               # PI gain K_P of ecms-pi [g/J per unit SOE error]; 0..0.01; default: the vehicle's strategy.k_p_gpj; settable at run time
-    k_i_gpjs: 1.0e-7              # PI gain K_I of ecms-pi [g/J per unit SOE error and s]; 0..0.0001; default: the vehicle's strategy.k_i_gpjs; settable at run time
-    stale_timeout_s: 2.0          # warn (log and /diagnostics) if no demand arrives for this long once demands came [s]; 0.01..3600
+    # k_p_gpj:                    # PI gain K_P of ecms-pi [g/J per unit SOE error]; 0..0.01; settable at run time
+    #   unset: the vehicle's strategy.k_p_gpj; set it to override the vehicle
+    # k_i_gpjs:                   # PI gain K_I of ecms-pi [g/J per unit SOE error and s]; 0..0.0001; settable at run time
+    #   unset: the vehicle's strategy.k_i_gpjs; set it to override the vehicle
+    stale_timeout_s: 2.0          # while active: STALE (log and /diagnostics) if no demand arrives for this long once demands came [s]; 0.01..3600
     diagnostics_period_s: 1.0     # period of /diagnostics [s]; 0.01..60
+    autostart: true               # configure and activate at start; false: stay unconfigured for a lifecycle manager (hev-em lifecycle, bringup)

@@ -11,7 +11,8 @@ plant_sim_node:
     rate_factor: 1.0              # realtime: simulated seconds per wall second [-]; 0.01..1000
     start_timeout_s: 10.0         # longest wait for em_node (and other readers) before step 0 [s]; 0..3600
     start_delay_s: 0.0            # extra wait once the peers matched [s]; 0..3600
-    min_subscribers: 1            # readers of /hev/drive_demand to wait for before step 0 (2 with a recorder); 0..100
-    soe0: 0.75                    # initial state of energy [-]; 0..1; default: the vehicle's battery.soe0
+    min_subscribers: 1            # readers of hev/drive_demand to wait for before step 0 (2 with a recorder); 0..100
+    # soe0:                       # initial state of energy [-]; 0..1
+    #   unset: the vehicle's battery.soe0; set it to override the vehicle
     exit_at_end: true             # exit when the cycle ends (false: stay alive, e.g. for inspection)
     diagnostics_period_s: 1.0     # period of /diagnostics [s]; 0.01..60

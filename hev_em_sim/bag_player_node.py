@@ -1,10 +1,16 @@
 """ROS 2 node bag_player_node: replays topics of an MCAP bag (rosbag2 layout).
 
 Messages go out as the CDR bytes the bag holds (raw publishers), in log-time order, paced
-by their log times divided by ``rate``. The default topics, /hev/drive_demand, /hev/battery
+by their log times divided by ``rate``. The default topics, hev/drive_demand, hev/battery
 and /clock, replay the plant's side of a recording, so em_node can be driven by a recorded
 demand stream; a bag written by mcap_logger_node (sim-time log times) replays at
 ``rate`` simulated seconds per wall second.
+
+Names: a graph topic (``hev/battery``) is read from the bag's channel of that name in the
+root namespace (``/hev/battery``, what every bag recorded so far holds) or else from the one
+namespaced channel that ends in it (``/car1/hev/battery``), and published under the relative
+name, so ``__ns:=/car2`` replays a recording into /car2/hev/... Other topics are replayed
+under their recorded name.
 
 Nothing spins: a one-shot wall timer is re-armed for the next message due.
 """
@@ -61,7 +67,7 @@ __doc__ = PARAMS.docstring(__doc__)
 def _qos_for(topic: str, offered: str) -> QoSProfile:
     """The graph's QoS for its own topics; otherwise reliability/durability as recorded."""
     if topic in topics.GRAPH:
-        return topics.qos_profile(topics.GRAPH[topic].qos)
+        return topics.qos_profile(topics.GRAPH[topic].offered)
     qos = QoSProfile(depth=100)
     profiles = parse_qos_profiles(offered) if offered else []
     if profiles:
@@ -70,6 +76,28 @@ def _qos_for(topic: str, offered: str) -> QoSProfile:
         if profiles[0].get("durability") == "transient_local":
             qos.durability = DurabilityPolicy.TRANSIENT_LOCAL
     return qos
+
+
+def _graph_name(name: str) -> str:
+    """The graph's (relative) name for a topic given as '/hev/battery' or 'hev/battery'."""
+    rel = name.lstrip("/")
+    return rel if name not in topics.GRAPH and rel in topics.GRAPH else name
+
+
+def _channel(name: str, available: dict[str, str]) -> str:
+    """The bag channel that holds topic `name` ('' + name itself if none does)."""
+    if name in available:
+        return name
+    found = topics.find_recorded(_graph_name(name), available)
+    return found if found is not None else name
+
+
+def _published_name(channel: str) -> str:
+    """'/hev/battery' and '/car1/hev/battery' replay on hev/battery; others as recorded."""
+    for t in topics.GRAPH:
+        if not t.startswith("/") and channel.endswith("/" + t):
+            return t
+    return channel
 
 
 def _message_class(type_name: str) -> type:
@@ -118,28 +146,33 @@ class BagPlayerNode(Node):
         try:
             reader = BagReader(path)
             available = reader.topics()
-            chosen = [t for t in wanted if t != "all"] or list(available)
-            missing = [t for t in chosen if t not in available]
+            if [t for t in wanted if t != "all"]:
+                # recorded channel -> the name published (graph topics relative)
+                channels = {_channel(t, available): _graph_name(t) for t in wanted if t != "all"}
+            else:
+                channels = {c: _published_name(c) for c in available}
+            missing = [t for c, t in channels.items() if c not in available]
             if missing:
                 raise NodeConfigError(
                     f"parameter 'topics': {', '.join(missing)} not in {path} "
                     f"(it has {', '.join(available)})"
                 )
-            for t in chosen:
-                problem = _schema_mismatch(reader, available[t])
+            for c in channels:
+                problem = _schema_mismatch(reader, available[c])
                 if problem:
-                    raise NodeConfigError(f"parameter 'path': {path}: {t}: {problem}")
-            raw = list(reader.raw_messages(chosen))
+                    raise NodeConfigError(f"parameter 'path': {path}: {c}: {problem}")
+            raw = list(reader.raw_messages(list(channels)))
         except BagError as exc:
             raise NodeConfigError(f"parameter 'path': {exc}") from None
         raw.sort(key=lambda m: m.log_time_ns)  # stable: same-time messages keep file order
-        self._messages = [(m.topic, m.log_time_ns, m.data) for m in raw]
+        self._messages = [(channels[m.topic], m.log_time_ns, m.data) for m in raw]
         self._pubs = {
             t: self.create_publisher(
-                _message_class(available[t]), t, _qos_for(t, reader.qos_profiles(t))
+                _message_class(available[c]), t, _qos_for(t, reader.qos_profiles(c))
             )
-            for t in chosen
+            for c, t in channels.items()
         }
+        chosen = list(self._pubs)
         self._first_topic = chosen[0]
         self.finished: Future = Future()
         self.published = 0

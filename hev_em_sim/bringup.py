@@ -1,7 +1,10 @@
 """ROS 2 executable bringup: the whole hev_em graph in one process.
 
 plant_sim_node and em_node (and mcap_logger_node with --record, given the plant's vehicle
-file to record) are composed in one executor and run one closed loop over a drive cycle;
+file to record) are composed in one executor and run one closed loop over a drive cycle.
+bringup is em_node's lifecycle manager: it starts it unconfigured (autostart false),
+configures and activates it before the plant's first step and deactivates it at the end.
+With --namespace every node runs in that namespace and remaps /clock to <ns>/clock;
 the process exits when the cycle ends and prints the plant's summary (fuel, final SOE,
 fallbacks). A SingleThreadedExecutor is the default: the lockstep loop is sequential anyway,
 and one thread avoids the hand-over cost a MultiThreadedExecutor pays per callback.
@@ -14,6 +17,7 @@ import json
 import sys
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 from hev_em.nodes.param_table import parser
@@ -50,6 +54,16 @@ def build_parser() -> argparse.ArgumentParser:
         " about 2x slower for the sequential lockstep loop, and it can stall a step until the "
         "command timeout, which then falls back; see bench/results/closed_loop.md)",
     )
+    p.add_argument(
+        "--namespace",
+        default="",
+        help="the vehicle's namespace, e.g. car1: topics /car1/hev/..., clock /car1/clock",
+    )
+    p.add_argument(
+        "--wall-time",
+        action="store_true",
+        help="run em_node and the logger on wall time (default: use_sim_time, the plant's /clock)",
+    )
     p.add_argument("--json", action="store_true", help="print the summary as a JSON object")
     return p
 
@@ -76,9 +90,24 @@ def _drain(exe: Any, logger: Any, n_steps: int, timeout_s: float = 5.0) -> None:
             return
 
 
-def run_closed_loop(
+@dataclass
+class VehicleGraph:
+    """One vehicle's nodes in a process: the plant, em_node and, if recording, a logger."""
+
+    namespace: str
+    em: Any
+    plant: Any
+    logger: Any = None
+
+    @property
+    def nodes(self) -> list[Any]:
+        return [n for n in (self.em, self.logger, self.plant) if n is not None]
+
+
+def compose_vehicle(
     context: Any = None,
     *,
+    namespace: str = "",
     vehicle: str = "",
     cycle: str = "nedc",
     strategy: str = "ecms-pi",
@@ -87,21 +116,34 @@ def run_closed_loop(
     mode: str = "lockstep",
     rate_factor: float = 1.0,
     record: str | None = None,
-    executor: str = "single",
-) -> dict[str, Any]:
-    """Compose the nodes in `context` (initialised by the caller), run one cycle, return the
-    plant's summary. A bad parameter raises NodeConfigError."""
-    import rclpy.executors
+    use_sim_time: bool = True,
+) -> VehicleGraph:
+    """Create one vehicle's nodes in `namespace` and bring em_node up (configure, then
+    activate: bringup is its lifecycle manager). In a namespace every node also remaps
+    /clock to <namespace>/clock, so two vehicles in one graph keep their own time. With
+    `use_sim_time` em_node and the logger run on the plant's /clock (their /diagnostics
+    too); the plant stamps its own with the time it publishes. A bad parameter raises
+    NodeConfigError; nodes already made are destroyed."""
+    from rclpy.lifecycle import TransitionCallbackReturn
     from rclpy.parameter import Parameter
 
     from hev_em.model.params import default_vehicle_path
     from hev_em.nodes.em_node import EmNode
+    from hev_em.nodes.node_params import NodeConfigError
+    from hev_em.nodes.topics import clock_remap
     from hev_em_sim.plant_sim_node import PlantSimNode
 
+    remap = clock_remap(namespace)
+    common: dict[str, Any] = {"context": context, "namespace": namespace}
+    if remap:
+        common["cli_args"] = ["--ros-args", "-r", remap]
+    sim = Parameter("use_sim_time", value=use_sim_time)
     em_params = [
         Parameter("vehicle", value=vehicle),
         Parameter("strategy", value=strategy),
         Parameter("modes", value=modes),
+        Parameter("autostart", value=False),
+        sim,
     ]
     if lambda_gpj is not None:
         em_params.append(Parameter("lambda_gpj", value=float(lambda_gpj)))
@@ -111,42 +153,82 @@ def run_closed_loop(
         Parameter("mode", value=mode),
         Parameter("rate_factor", value=float(rate_factor)),
         Parameter("min_subscribers", value=2 if record else 1),
+        sim,
     ]
-    if executor == "multi":
-        exe: Any = rclpy.executors.MultiThreadedExecutor(context=context)
-    else:
-        exe = rclpy.executors.SingleThreadedExecutor(context=context)
-    nodes: list[Any] = []
+    made: list[Any] = []
     try:
-        nodes.append(EmNode(context=context, parameter_overrides=em_params))
+        em = EmNode(parameter_overrides=em_params, **common)
+        made.append(em)
+        if em.trigger_configure() != TransitionCallbackReturn.SUCCESS:
+            raise NodeConfigError(em.config_error or "em_node: configure failed")
+        em.trigger_activate()
         logger = None
         if record:
             from hev_em.nodes.mcap_logger_node import McapLoggerNode
 
             logger = McapLoggerNode(
-                context=context,
                 parameter_overrides=[
                     Parameter("path", value=record),
                     Parameter("overwrite", value=True),
                     Parameter("vehicle", value=vehicle or str(default_vehicle_path())),
+                    sim,
                 ],
+                **common,
             )
-            nodes.append(logger)
-        plant = PlantSimNode(context=context, parameter_overrides=plant_params)
-        nodes.append(plant)
-        for node in nodes:
+            made.append(logger)
+        plant = PlantSimNode(parameter_overrides=plant_params, **common)
+        return VehicleGraph(namespace, em, plant, logger)
+    except BaseException:
+        for node in made:
+            node.destroy_node()
+        raise
+
+
+def finish_vehicle(exe: Any, graph: VehicleGraph) -> dict[str, Any]:
+    """After the plant's cycle: flush, let the logger take the last messages and close its
+    bag, hand control back (deactivate em_node); the plant's summary."""
+    from rclpy.lifecycle import TransitionCallbackReturn
+
+    plant = graph.plant
+    plant.flush(1.0)
+    result = dict(plant.finished.result() or {})
+    if graph.logger is not None:
+        _drain(exe, graph.logger, len(plant.states))
+        graph.logger.close()
+        result["record"] = str(graph.logger.writer.path)
+    if graph.em.lifecycle_state == "active":
+        ok = graph.em.trigger_deactivate() == TransitionCallbackReturn.SUCCESS
+        result["em_node"] = graph.em.lifecycle_state if ok else "deactivate failed"
+    return result
+
+
+def run_closed_loop(
+    context: Any = None,
+    *,
+    executor: str = "single",
+    **vehicle_args: Any,
+) -> dict[str, Any]:
+    """Compose one vehicle's nodes (compose_vehicle's arguments) in `context`, initialised by
+    the caller, run one cycle, return the plant's summary. A bad parameter raises
+    NodeConfigError."""
+    import rclpy.executors
+
+    if executor == "multi":
+        exe: Any = rclpy.executors.MultiThreadedExecutor(context=context)
+    else:
+        exe = rclpy.executors.SingleThreadedExecutor(context=context)
+    graph: VehicleGraph | None = None
+    try:
+        graph = compose_vehicle(context, **vehicle_args)
+        for node in graph.nodes:
             exe.add_node(node)
-        exe.spin_until_future_complete(plant.finished)
-        plant.flush(1.0)
-        result = dict(plant.finished.result() or {})
-        if logger is not None:  # let it take the last messages, then finish the bag
-            _drain(exe, logger, len(plant.states))
-            logger.close()
-            result["record"] = str(logger.writer.path)
-        result["strategy"] = strategy
-        result["cycle"] = cycle
+        exe.spin_until_future_complete(graph.plant.finished)
+        result = finish_vehicle(exe, graph)
+        result["strategy"] = vehicle_args.get("strategy", "ecms-pi")
+        result["cycle"] = vehicle_args.get("cycle", "nedc")
         return result
     finally:
+        nodes = graph.nodes if graph is not None else []
         for node in nodes:
             exe.remove_node(node)
         exe.shutdown()
@@ -177,6 +259,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 rate_factor=opts.rate_factor,
                 record=opts.record,
                 executor=opts.executor,
+                namespace=opts.namespace,
+                use_sim_time=not opts.wall_time,
             )
         except (KeyboardInterrupt, ExternalShutdownException):
             return 130

@@ -1,10 +1,12 @@
 """ROS 2 node plant_sim_node: the hybrid-vehicle plant simulator.
 
-Each step k it publishes /clock, /hev/battery (E_s at the start of step k) and
-/hev/drive_demand, takes the /hev/em_command of step k, applies it with the core
-``Plant.step`` and publishes /hev/plant_state. A command that is missing, late, for another
-step (stale, ignored) or non-finite never stops the plant: it applies the safe fallback
-``Plant.step(d, None, None)`` and says why in PlantState and on /diagnostics.
+Each step k it publishes /clock, hev/battery (E_s at the start of step k) and
+hev/drive_demand, takes the hev/em_command of step k, applies it with the core
+``Plant.step`` and publishes hev/plant_state (relative names: ``__ns:=/car1`` moves them to
+/car1/hev/...; a second vehicle in the graph remaps ``/clock:=/car1/clock`` too). A
+command that is missing, late, for another step (stale, ignored) or non-finite never stops
+the plant: it applies the safe fallback ``Plant.step(d, None, None)`` and says why in
+PlantState and on /diagnostics.
 
 Timing (``mode``):
   lockstep  step k+1 starts in the callback of command k, so a run is deterministic and as
@@ -14,10 +16,14 @@ Timing (``mode``):
             before the next tick (its deadline).
 
 Before step 0 the node waits (up to ``start_timeout_s``) until ``min_subscribers`` readers
-of /hev/drive_demand (em_node, a recorder, ...) and a writer of /hev/em_command are
+of hev/drive_demand (em_node, a recorder, ...) and a writer of /hev/em_command are
 matched (none with ``min_subscribers`` 0), then
 ``start_delay_s``. At the end it publishes the final /clock and StorageState (step n) and,
 with ``exit_at_end``, the executable exits.
+
+/diagnostics: WARN once a step fell back or was clamped, ERROR during a storm (most of the
+last steps) or on an incompatible QoS; with use_sim_time stamped with the simulation time
+of the current step (the time the node publishes on /clock).
 """
 
 from __future__ import annotations
@@ -52,8 +58,8 @@ _MATCH_POLL_S = 0.02
 PARAMS = ParamTable(
     NODE_NAME,
     "Plant simulator: steps the hybrid vehicle along a drive cycle, publishes "
-    "/hev/drive_demand, /hev/battery, /hev/plant_state and /clock, and applies the "
-    "/hev/em_command of each step (with a safe fallback if it is missing or invalid).",
+    "hev/drive_demand, hev/battery, hev/plant_state and /clock, and applies the "
+    "hev/em_command of each step (with a safe fallback if it is missing or invalid).",
     (
         VEHICLE,
         Param(
@@ -89,7 +95,7 @@ PARAMS = ParamTable(
             "min_subscribers",
             int,
             1,
-            "readers of /hev/drive_demand to wait for before step 0 (2 with a recorder)",
+            "readers of hev/drive_demand to wait for before step 0 (2 with a recorder)",
             (0, 100),
         ),
         Param(
@@ -149,12 +155,14 @@ class PlantSimNode(Node):
         self._t_wall0 = 0.0
         self.loop_wall_s = math.nan
 
-        self._clock_pub = topics.publisher(self, topics.CLOCK)
-        self._battery_pub = topics.publisher(self, topics.BATTERY)
-        self._demand_pub = topics.publisher(self, topics.DRIVE_DEMAND)
-        self._state_pub = topics.publisher(self, topics.PLANT_STATE)
-        self._diag_pub = topics.publisher(self, topics.DIAGNOSTICS)
-        self._cmd_sub = topics.subscription(self, topics.EM_COMMAND, self._on_command)
+        self._storm = diagnostics.Storm()
+        self.incidents = inc = topics.QosIncidents(self)
+        self._clock_pub = topics.publisher(self, topics.CLOCK, inc)
+        self._battery_pub = topics.publisher(self, topics.BATTERY, inc)
+        self._demand_pub = topics.publisher(self, topics.DRIVE_DEMAND, inc)
+        self._state_pub = topics.publisher(self, topics.PLANT_STATE, inc)
+        self._diag_pub = topics.publisher(self, topics.DIAGNOSTICS, inc)
+        self._cmd_sub = topics.subscription(self, topics.EM_COMMAND, self._on_command, inc)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._steady = steady
         self._timeout = self.create_timer(
@@ -268,6 +276,7 @@ class PlantSimNode(Node):
         self._awaiting = False
         self.fallbacks += s.fallback
         self.clamps += s.clamped
+        self._storm.add(s.fallback or s.clamped)
         self.states.append(s)
         self._state_pub.publish(convert.plant_step_to_msg(s))
 
@@ -321,10 +330,16 @@ class PlantSimNode(Node):
 
     # -- diagnostics ----------------------------------------------------------------------
     def diagnostic_status(self) -> DiagnosticStatus:
-        """OK, or WARN with the counts once any step fell back or was clamped."""
-        if self.fallbacks or self.clamps:
-            level = DiagnosticStatus.WARN
-            message = f"{self.fallbacks} fallbacks, {self.clamps} clamps"
+        """OK; WARN with the counts once any step fell back or was clamped; ERROR on an
+        incompatible QoS or during a storm of fallbacks and clamps."""
+        qos = self.incidents.problem()
+        counts = f"{self.fallbacks} fallbacks, {self.clamps} clamps"
+        if qos:
+            level, message = DiagnosticStatus.ERROR, qos
+        elif self._storm.raging:
+            level, message = DiagnosticStatus.ERROR, f"storm of fallbacks or clamps: {counts}"
+        elif self.fallbacks or self.clamps:
+            level, message = DiagnosticStatus.WARN, counts
         else:
             level, message = DiagnosticStatus.OK, "running" if not self.finished.done() else "done"
         values = {
@@ -339,13 +354,14 @@ class PlantSimNode(Node):
             "clamps": str(self.clamps),
             "stale_commands": str(self.stale_commands),
             "timeouts": str(self.timeouts),
+            **self.incidents.values(),
         }
-        return diagnostics.status(
-            level, f"{NODE_NAME}: plant", self.model.vehicle.name, message, values
-        )
+        return diagnostics.status(level, self, self.model.vehicle.name, message, values)
 
     def publish_diagnostics(self) -> None:
-        diagnostics.publish(self, self._diag_pub, self.diagnostic_status())
+        sim = self.get_parameter("use_sim_time").value
+        stamp = convert.stamp_from_s(self.plant.t_s) if sim else None
+        diagnostics.publish(self, self._diag_pub, self.diagnostic_status(), stamp)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

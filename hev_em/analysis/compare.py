@@ -25,10 +25,9 @@ from hev_em.model.params import VehicleParams, default_vehicle_path, load_vehicl
 from hev_em.model.topology import Topology
 from hev_em.sim.run import Run
 
-DEMAND = topics.DRIVE_DEMAND
-PLANT = topics.PLANT_STATE
-COMMAND = topics.EM_COMMAND
-BATTERY = topics.BATTERY
+#: The channels of a recording made in the root namespace (a namespaced one is found by
+#: topics.find_recorded).
+DEMAND, BATTERY, COMMAND, PLANT = map(topics.resolved, topics.CLOSED_LOOP)
 
 #: The DriveDemand fields, as the field table has them (step first).
 _DEMAND_FIELDS = fields.DEMAND.names

@@ -22,6 +22,9 @@ from hev_em.sim.run import Run
 from hev_em.strategy.controller import Command
 from hev_em.strategy.modes import Mode
 
+#: The channels of a recording: the graph's names in the root namespace.
+_DRIVE_DEMAND, _BATTERY, _EM_COMMAND, _PLANT_STATE = map(topics.resolved, topics.CLOSED_LOOP)
+
 
 def _ns(t_s: float) -> int:
     return round(t_s * 1e9)
@@ -37,11 +40,11 @@ def record_run(
         w.add_metadata(identity.METADATA_NAME, identity.to_metadata(model.vehicle, vehicle_source))
         for name in topics.CLOSED_LOOP:
             t = topics.GRAPH[name]
-            q = t.qos
+            q = t.offered
             qos = qos_profiles_yaml(
                 q.depth, reliability=q.reliability, durability=q.durability, history=q.history
             )
-            w.add_topic(name, t.type, qos)
+            w.add_topic(topics.resolved(name), t.type, qos)
         e_prev = run.e_s0_j
         sig = {k: v.tolist() for k, v in run.signals.items()}  # plain floats, unchanged
         for k in range(run.n_steps):
@@ -71,10 +74,10 @@ def record_run(
                 "",
             )
             t0_ns = _ns(d.t_s)
-            w.write_dict(topics.DRIVE_DEMAND, fields.message_dict(DEMAND, d), t0_ns)
+            w.write_dict(_DRIVE_DEMAND, fields.message_dict(DEMAND, d), t0_ns)
             storage = Storage.of(k, d.t_s, e_prev, bat)
-            w.write_dict(topics.BATTERY, fields.message_dict(STORAGE, storage), t0_ns)
-            w.write_dict(topics.EM_COMMAND, fields.message_dict(COMMAND, cmd, d.t_s), t0_ns)
-            w.write_dict(topics.PLANT_STATE, fields.message_dict(PLANT, step), _ns(t1))
+            w.write_dict(_BATTERY, fields.message_dict(STORAGE, storage), t0_ns)
+            w.write_dict(_EM_COMMAND, fields.message_dict(COMMAND, cmd, d.t_s), t0_ns)
+            w.write_dict(_PLANT_STATE, fields.message_dict(PLANT, step), _ns(t1))
             e_prev = sig["e_s_j"][k]
     return path

@@ -1,16 +1,26 @@
 """The topics of the hev_em graph: name, message type and QoS, as plain data.
 
-/hev topics are reliable, keep-last 100 and transient-local: a lockstep run must not lose a
-message, and a sample published in the instant before discovery has matched both ends
-(say em_node's first command) still reaches a transient-local reader when it matches. A
-transient-local writer also serves volatile readers, so ordinary subscribers (ros2 topic echo,
-a recorder) work unchanged. /clock follows the ROS convention (best effort, depth 1), as
-rclpy's TimeSource subscribes to it; /diagnostics is what diagnostic_updater offers
-(reliable, volatile, depth 10).
+Names. The /hev topics are relative (``hev/drive_demand``, ...): a node's namespace moves
+them, so with no namespace they resolve to ``/hev/drive_demand`` and under ``__ns:=/car1``
+to ``/car1/hev/drive_demand``. /clock and /diagnostics are absolute, as in every ROS graph
+(rclpy's TimeSource subscribes to ``/clock``; diagnostic aggregators read ``/diagnostics``).
+Two lockstep vehicles in one graph must not share a clock: each vehicle's nodes remap
+``/clock:=/<ns>/clock`` (``clock_remap``; README "Two vehicles side by side").
+
+QoS, following ROS convention. Subscriptions request reliable, volatile: what an ordinary
+publisher (rclpy's default, depth 10) offers, so a third-party plant or controller matches.
+The /hev publishers offer reliable, keep-last 100, transient-local: a lockstep run must not
+lose a message, and a late joiner that asks for transient-local (a recorder started after
+the plant, say) still gets the last 100 samples; a transient-local writer serves volatile
+readers too. /clock is best effort, depth 1, as rclpy's TimeSource subscribes to it;
+/diagnostics is what diagnostic_updater offers (reliable, volatile, depth 10). Every
+endpoint's reliability, durability, history and depth can be overridden by parameters
+(``qos_overrides.<fully qualified topic>.publisher|subscription.<policy>``).
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 
@@ -26,64 +36,58 @@ class Qos:
 
 @dataclass(frozen=True)
 class Topic:
-    """One topic of the graph."""
+    """One topic of the graph: what its publishers offer, what its subscriptions request."""
 
-    name: str
+    name: str  # relative (moved by the node's namespace) or absolute
     type: str  # ROS type name, 'pkg/msg/Type'
-    qos: Qos
+    offered: Qos
+    requested: Qos
     sim_stamped: bool  # the message starts with a stamp in simulation time
     description: str
 
 
 #: Depth of the /hev queues: far more than the one message a lockstep step has in flight.
 HEV_DEPTH = 100
-HEV_QOS = Qos("reliable", "transient_local", HEV_DEPTH)
+HEV_OFFERED = Qos("reliable", "transient_local", HEV_DEPTH)
+HEV_REQUESTED = Qos("reliable", "volatile", HEV_DEPTH)
 CLOCK_QOS = Qos("best_effort", "volatile", 1)
 DIAGNOSTICS_QOS = Qos("reliable", "volatile", 10)
 
-DRIVE_DEMAND = "/hev/drive_demand"
-BATTERY = "/hev/battery"
-EM_COMMAND = "/hev/em_command"
-PLANT_STATE = "/hev/plant_state"
+DRIVE_DEMAND = "hev/drive_demand"
+BATTERY = "hev/battery"
+EM_COMMAND = "hev/em_command"
+PLANT_STATE = "hev/plant_state"
 CLOCK = "/clock"
 DIAGNOSTICS = "/diagnostics"
+
+
+def _hev(name: str, type_name: str, description: str) -> Topic:
+    return Topic(name, type_name, HEV_OFFERED, HEV_REQUESTED, True, description)
+
 
 #: Every topic of the graph, in the order the logger records them.
 GRAPH: dict[str, Topic] = {
     t.name: t
     for t in (
-        Topic(
+        _hev(
             DRIVE_DEMAND,
             "hev_em_msgs/msg/DriveDemand",
-            HEV_QOS,
-            True,
             "plant -> em_node: what step k asks of the power split",
         ),
-        Topic(
+        _hev(
             BATTERY,
             "hev_em_msgs/msg/StorageState",
-            HEV_QOS,
-            True,
             "plant -> em_node: the battery at the start of step k",
         ),
+        _hev(EM_COMMAND, "hev_em_msgs/msg/EmCommand", "em_node -> plant: the set-points of step k"),
+        _hev(PLANT_STATE, "hev_em_msgs/msg/PlantState", "plant -> anyone: what step k did"),
         Topic(
-            EM_COMMAND,
-            "hev_em_msgs/msg/EmCommand",
-            HEV_QOS,
-            True,
-            "em_node -> plant: the set-points of step k",
+            CLOCK, "rosgraph_msgs/msg/Clock", CLOCK_QOS, CLOCK_QOS, True, "plant: simulation time"
         ),
-        Topic(
-            PLANT_STATE,
-            "hev_em_msgs/msg/PlantState",
-            HEV_QOS,
-            True,
-            "plant -> anyone: what step k did",
-        ),
-        Topic(CLOCK, "rosgraph_msgs/msg/Clock", CLOCK_QOS, True, "plant: simulation time"),
         Topic(
             DIAGNOSTICS,
             "diagnostic_msgs/msg/DiagnosticArray",
+            DIAGNOSTICS_QOS,
             DIAGNOSTICS_QOS,
             False,
             "every node: its status and counters",
@@ -95,13 +99,47 @@ GRAPH: dict[str, Topic] = {
 CLOSED_LOOP = (DRIVE_DEMAND, BATTERY, EM_COMMAND, PLANT_STATE)
 
 
+def resolved(name: str, namespace: str = "/") -> str:
+    """The fully qualified name `name` resolves to in `namespace` (no remaps): what a bag
+    recorded there calls it. ``resolved('hev/battery') == '/hev/battery'``."""
+    if name.startswith("/"):
+        return name
+    return f"{namespace.rstrip('/')}/{name}"
+
+
+def clock_remap(namespace: str) -> str:
+    """The remap rule that gives a namespaced vehicle its own clock ('' in the root)."""
+    ns = namespace.strip("/")
+    return f"{CLOCK}:=/{ns}{CLOCK}" if ns else ""
+
+
+def find_recorded(name: str, available: Iterable[str]) -> str | None:
+    """The channel of a bag that holds graph topic `name`: its root-namespace name (what
+    bags recorded before topics were relative hold), else the one namespaced name that ends
+    in it (``/car1/hev/battery``); None if there is none or more than one."""
+    names = list(available)
+    root = resolved(name)
+    if root in names:
+        return root
+    if name.startswith("/"):
+        return None
+    found = [n for n in names if n.endswith(root)]
+    return found[0] if len(found) == 1 else None
+
+
 def markdown_table() -> str:
     """The topic table as Markdown (docs/nodes.md)."""
-    rows = ["| topic | type | QoS | |", "|---|---|---|---|"]
+
+    def text(q: Qos) -> str:
+        return f"{q.reliability}, {q.durability}, {q.history.replace('_', '-')} {q.depth}"
+
+    rows = [
+        "| topic (relative: moved by `__ns`) | type | publishers offer | subscriptions request | |",
+        "|---|---|---|---|---|",
+    ]
     for t in GRAPH.values():
-        q = t.qos
         rows.append(
-            f"| `{t.name}` | `{t.type}` | {q.reliability}, {q.durability}, "
-            f"{q.history.replace('_', '-')} {q.depth} | {t.description} |"
+            f"| `{t.name}` | `{t.type}` | {text(t.offered)} | {text(t.requested)} | "
+            f"{t.description} |"
         )
     return "\n".join(rows)

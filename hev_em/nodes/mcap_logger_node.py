@@ -1,5 +1,10 @@
 """ROS 2 node mcap_logger_node: records the hev_em topics to a rosbag2-compatible MCAP bag.
 
+Each topic is recorded under the fully qualified name it resolves to (``/hev/battery``, or
+``/car1/hev/battery`` under ``__ns:=/car1``), as ``ros2 bag record`` names it. Its
+subscriptions request reliable, volatile (overridable by parameters), so any ordinary
+publisher is recorded; an incompatible QoS is logged and an ERROR on /diagnostics.
+
 Subscriptions are raw (the CDR bytes DDS delivered), so the bag holds exactly what was
 published, with no decode/encode round trip. The log time of a message is, with
 ``time_source: sim`` (default), its own header stamp, i.e. simulation time, so a lockstep
@@ -22,6 +27,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
@@ -29,7 +35,7 @@ from rclpy.qos import QoSProfile
 from hev_em.bag import BagWriter, QosProfile, render_qos_profiles
 from hev_em.model import identity
 from hev_em.model.params import ConfigError, VehicleParams, load_vehicle
-from hev_em.nodes import topics
+from hev_em.nodes import diagnostics, topics
 from hev_em.nodes.node_params import NodeConfigError, declare_params, node_main
 from hev_em.nodes.param_table import Param, ParamTable
 
@@ -39,8 +45,8 @@ _WAKE_S = 0.5
 
 PARAMS = ParamTable(
     NODE_NAME,
-    "MCAP logger: records the topics of the hev_em graph (/hev/drive_demand, /hev/battery, "
-    "/hev/em_command, /hev/plant_state, /clock, /diagnostics) to a rosbag2-compatible MCAP "
+    "MCAP logger: records the topics of the hev_em graph (hev/drive_demand, hev/battery, "
+    "hev/em_command, hev/plant_state, /clock, /diagnostics) to a rosbag2-compatible MCAP "
     "file. Stops and closes the bag on Ctrl-C.",
     (
         Param(
@@ -77,6 +83,13 @@ PARAMS = ParamTable(
     ),
 )
 __doc__ = PARAMS.docstring(__doc__)
+
+
+def _graph_name(name: str) -> str:
+    """A graph topic's table name: 'hev/battery' for '/hev/battery' too (the names before
+    the /hev topics were relative)."""
+    rel = name.lstrip("/")
+    return rel if name not in topics.GRAPH and rel in topics.GRAPH else name
 
 
 def _vehicle(path: str) -> VehicleParams | None:
@@ -117,6 +130,7 @@ class McapLoggerNode(Node):
         super().__init__(NODE_NAME, **kwargs)
         params = declare_params(self, PARAMS)
         path, wanted = params["path"], params["topics"]
+        wanted = [_graph_name(t) for t in wanted]
         unknown = [t for t in wanted if t not in topics.GRAPH]
         if unknown:
             raise NodeConfigError(
@@ -136,7 +150,9 @@ class McapLoggerNode(Node):
                 self.writer = BagWriter.open_dir(target, **kwargs_w)
         except (OSError, ValueError) as exc:
             raise NodeConfigError(f"parameter 'path': {exc}") from None
-        self.counts: dict[str, int] = {t: 0 for t in wanted}
+        self.counts: dict[str, int] = {t: 0 for t in wanted}  # by graph name
+        self.incidents = topics.QosIncidents(self)
+        self._diag_pub = None
         self._sim_ns = 0
         try:  # a Ctrl-C from here on must still leave a finished bag
             if vehicle is not None:  # first, so a crashed recording keeps it
@@ -144,25 +160,39 @@ class McapLoggerNode(Node):
                 self.writer.add_metadata(identity.METADATA_NAME, data)
             for topic in wanted:
                 t = topics.GRAPH[topic]
-                cb = self._callback(topic, t.type, topics.qos_profile(t.qos), t.sim_stamped)
-                topics.subscription(self, topic, cb, raw=True)
+                cb = self._callback(topic, t.type, topics.qos_profile(t.offered), t.sim_stamped)
+                topics.subscription(self, topic, cb, self.incidents, raw=True)
             # rclpy can miss waking the executor when a signal shuts the context down (SIGTERM
             # to an idle logger hung in about 1 of 12 tries, until a message came); a no-op
             # timer makes the wait return, and the shutdown be seen, within _WAKE_S.
             steady = Clock(clock_type=ClockType.STEADY_TIME)
-            self.create_timer(_WAKE_S, lambda: None, clock=steady)
+            self.create_timer(_WAKE_S, self._on_wake, clock=steady)
+            self._diag_pub = topics.publisher(self, topics.DIAGNOSTICS, self.incidents)
+            self._reported = ""
             on = f" of {vehicle.name}" if vehicle is not None else " (no vehicle given)"
             self.get_logger().info(f"recording {len(wanted)} topics{on} to {self.writer.path}")
         except BaseException:
             self.writer.close()
             raise
 
+    def _on_wake(self) -> None:
+        """Report a new QoS incident on /diagnostics (ERROR naming the topic and policy)."""
+        problem = self.incidents.problem()
+        if problem and problem != self._reported and self._diag_pub is not None:
+            self._reported = problem
+            st = diagnostics.status(
+                DiagnosticStatus.ERROR, self, "", problem, self.incidents.values()
+            )
+            diagnostics.publish(self, self._diag_pub, st)
+
     def _callback(self, topic: str, type_name: str, qos: QoSProfile, sim_stamped: bool) -> Any:
+        channel = self.resolve_topic_name(topic)
+
         def on_message(data: bytes, info: Any) -> None:
             if self.writer.closed:
                 return
             if self.counts[topic] == 0:
-                self.writer.add_topic(topic, type_name, self._offered_qos(topic, qos))
+                self.writer.add_topic(channel, type_name, self._offered_qos(channel, qos))
             stamp = stamp_ns(data) if sim_stamped else None
             if stamp is not None:
                 self._sim_ns = max(self._sim_ns, stamp)
@@ -171,7 +201,7 @@ class McapLoggerNode(Node):
                 log_ns = int(info["received_timestamp"])
             else:
                 log_ns = stamp if stamp is not None else self._sim_ns
-            self.writer.write(topic, data, log_ns, source_ns)
+            self.writer.write(channel, data, log_ns, source_ns)
             self.counts[topic] += 1
 
         return on_message

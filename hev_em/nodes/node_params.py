@@ -17,10 +17,11 @@ from typing import Any
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from hev_em.model.factory import make_topology
 from hev_em.model.params import ConfigError, default_vehicle_path, load_vehicle
-from hev_em.nodes.param_table import VEHICLE, Param, ParamTable, parser
+from hev_em.nodes.param_table import VEHICLE, FromVehicle, Param, ParamTable, parser
 
 #: Exit code of a node that refused to start because of its parameters.
 EXIT_CONFIG = 2
@@ -60,12 +61,25 @@ def descriptor(
     return d
 
 
+_PARAM_TYPES = {
+    bool: Parameter.Type.BOOL,
+    int: Parameter.Type.INTEGER,
+    float: Parameter.Type.DOUBLE,
+    str: Parameter.Type.STRING,
+    list: Parameter.Type.STRING_ARRAY,
+}
+
+
 def declare(node: Node, p: Param, default: Any) -> Any:
-    """Declare one parameter and return its value; a bad override is a NodeConfigError."""
+    """Declare one parameter and return its value; a bad override is a NodeConfigError.
+
+    A `default` of None declares the parameter with its type and no value (a default taken
+    from the vehicle): its value is None unless it was given (-p, a parameter file)."""
     constraints = f"one of {', '.join(p.choices)}" if p.choices else ""
     desc = descriptor(p.description, p.range, read_only=not p.dynamic, constraints=constraints)
     try:
-        value = node.declare_parameter(p.name, default, desc).value
+        initial = _PARAM_TYPES[p.type] if default is None else default
+        value = node.declare_parameter(p.name, initial, desc).value
     except InvalidParameterTypeException as exc:
         want = _TYPE_NAMES.get(p.type, p.type.__name__)
         hint = " (write e.g. 1.0, not 1)" if p.type is float else ""
@@ -86,27 +100,47 @@ def declare(node: Node, p: Param, default: Any) -> Any:
 
 @dataclass
 class Declared:
-    """A node's parameter values; with a `vehicle` parameter also the loaded vehicle."""
+    """A node's parameter values; with a `vehicle` parameter also the loaded vehicle.
+
+    A default taken from the vehicle (FromVehicle) is filled in by load_vehicle_into(); the
+    names given explicitly (-p, a parameter file) are in `explicit`, and win."""
 
     values: dict[str, Any] = field(default_factory=dict)
     vehicle: Any = None  # VehicleParams
     model: Any = None  # its Topology
+    explicit: frozenset[str] = frozenset()
 
     def __getitem__(self, name: str) -> Any:
         return self.values[name]
 
 
-def declare_params(node: Node, table: ParamTable) -> Declared:
-    """Declare every parameter of `table` in order and check it. The shared `vehicle`
-    parameter (param_table.VEHICLE), if the table has it, comes first and is loaded: defaults
-    taken from the vehicle (FromVehicle) are its values."""
+def declare_params(node: Node, table: ParamTable, *, load: bool = True) -> Declared:
+    """Declare every parameter of `table` in order and check it. A default taken from the
+    vehicle (FromVehicle) is declared without a value, so a parameter file never carries one
+    vehicle's value onto another; with `load` the shared `vehicle` parameter
+    (param_table.VEHICLE) is loaded here and those defaults are its values."""
     out = Declared()
-    if "vehicle" in table.names and table["vehicle"] == VEHICLE:
-        path = out.values["vehicle"] = declare(node, table["vehicle"], "")
-        out.vehicle, out.model = _load_vehicle(path)
     for p in table.params:
-        if p.name not in out.values:
-            out.values[p.name] = declare(node, p, p.default_for(out.vehicle))
+        from_vehicle = isinstance(p.default, FromVehicle)
+        out.values[p.name] = declare(node, p, None if from_vehicle else p.default_for(None))
+    out.explicit = frozenset(
+        p.name
+        for p in table.params
+        if isinstance(p.default, FromVehicle) and out.values[p.name] is not None
+    )
+    if load:
+        load_vehicle_into(out, table)
+    return out
+
+
+def load_vehicle_into(out: Declared, table: ParamTable) -> Declared:
+    """Load the `vehicle` parameter's file (NodeConfigError if it is bad) and fill in every
+    default taken from it that was not given explicitly."""
+    if "vehicle" in table.names and table["vehicle"] == VEHICLE:
+        out.vehicle, out.model = _load_vehicle(out.values["vehicle"])
+    for p in table.params:
+        if isinstance(p.default, FromVehicle) and p.name not in out.explicit:
+            out.values[p.name] = p.default_for(out.vehicle)
     return out
 
 

@@ -102,8 +102,8 @@ class ParamTable:
         return f"{(head or '').rstrip()}\n\n{self.help_text()}\n"
 
     def yaml(self, vehicle: Any) -> str:
-        """The node's ROS 2 parameter file, every parameter at its default (the vehicle's,
-        for those taken from the vehicle)."""
+        """The node's ROS 2 parameter file, every parameter at its default; those taken from
+        the vehicle are commented out (unset, each vehicle's own applies)."""
         out = [
             f"# {self.node} parameters (ROS 2 parameter file), generated from the node's",
             "# parameter table by `python -m hev_em_sim.node_files`: do not edit by hand.",
@@ -114,14 +114,17 @@ class ParamTable:
             "  ros__parameters:",
         ]
         for p in self.params:
-            value = f"{p.name}: {_yaml_value(p.default_for(vehicle))}"
             note = p.description
             if p.constraint():
                 note += f"; {p.constraint()}"
-            if isinstance(p.default, FromVehicle):
-                note += f"; default: {p.default_text()}"
             if p.dynamic:
                 note += "; settable at run time"
+            if isinstance(p.default, FromVehicle):
+                # No value here: a value in this file would override every vehicle's own.
+                out.append(f"    # {p.name + ':':<28}# {note}")
+                out.append(f"    #   unset: {p.default_text()}; set it to override the vehicle")
+                continue
+            value = f"{p.name}: {_yaml_value(p.default_for(vehicle))}"
             out.append(f"    {value:<30}# {note}")
         return "\n".join(out) + "\n"
 

@@ -38,7 +38,7 @@ class _Peer:
         executor.add_node(self.node)
 
     def _on_diag(self, msg: DiagnosticArray) -> None:
-        self.diagnostics += [s for s in msg.status if s.name.startswith("em_node")]
+        self.diagnostics += [s for s in msg.status if s.name == "/em_node"]
 
     def wait_matched(self) -> None:
         assert self.spin_until(
@@ -147,7 +147,9 @@ def test_malformed_input_gets_the_safe_command_and_is_counted(
     assert any(s.level == DiagnosticStatus.WARN for s in peer.diagnostics)
 
 
-def test_watchdog_warns_when_demands_stop(peer: _Peer, model: ParallelHybrid, nedc_demand) -> None:
+def test_watchdog_reports_stale_when_demands_stop(
+    peer: _Peer, model: ParallelHybrid, nedc_demand
+) -> None:
     e_s = model.vehicle.battery.soe0 * model.battery.e_cap_j
     peer.exchange(
         convert.storage_to_msg(0, 0.0, e_s, model.battery),
@@ -156,7 +158,7 @@ def test_watchdog_warns_when_demands_stop(peer: _Peer, model: ParallelHybrid, ne
     assert peer.spin_until(
         peer.executor,
         lambda: any(
-            s.level == DiagnosticStatus.WARN and "stale" in s.message for s in peer.diagnostics
+            s.level == DiagnosticStatus.STALE and "stale" in s.message for s in peer.diagnostics
         ),
         5.0,
     )

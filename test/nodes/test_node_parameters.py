@@ -124,24 +124,55 @@ def test_direct_set_checks_the_documented_maximum(rclpy_context: Any) -> None:
 
 def test_parameter_files_match_the_declared_defaults(rclpy_context: Any) -> None:
     """config/<node>.yaml documents exactly the parameters each node declares, at their
-    defaults, so the file is a faithful starting point for --params-file."""
+    defaults, so the file is a faithful starting point for --params-file; a default taken
+    from the vehicle is not in it (declared without a value: each vehicle's own applies)."""
     from pathlib import Path
 
     import yaml
 
+    from hev_em.nodes.em_node import PARAMS as EM_PARAMS
     from hev_em.nodes.em_node import EmNode
+    from hev_em.nodes.param_table import FromVehicle
+    from hev_em_sim.plant_sim_node import PARAMS as PLANT_PARAMS
     from hev_em_sim.plant_sim_node import PlantSimNode
 
     config = Path(__file__).resolve().parents[2] / "config"
-    for node_class, name in ((EmNode, "em_node"), (PlantSimNode, "plant_sim_node")):
+    for node_class, table in ((EmNode, EM_PARAMS), (PlantSimNode, PLANT_PARAMS)):
+        name = table.node
         data = yaml.safe_load((config / f"{name}.yaml").read_text(encoding="utf-8"))
         values = data[name]["ros__parameters"]
+        from_vehicle = {p.name for p in table.params if isinstance(p.default, FromVehicle)}
         node = node_class(context=rclpy_context)
         try:
             builtin = {"use_sim_time", "start_type_description_service"}
-            declared = set(node.get_parameters_by_prefix("")) - builtin
-            assert set(values) == declared, name
+            declared = {
+                n for n in node.get_parameters_by_prefix("") if not n.startswith("qos_overrides.")
+            } - builtin
+            assert from_vehicle and not from_vehicle & set(values), name
+            assert set(values) | from_vehicle == declared, name
             for key, value in values.items():
                 assert node.get_parameter(key).value == value, (name, key)
         finally:
             node.destroy_node()
+
+
+def test_the_parameter_file_leaves_the_gains_to_the_vehicle(rclpy_context: Any) -> None:
+    """--params-file config/em_node.yaml with the S-HEV runs the S-HEV's own PI gains; a
+    gain given explicitly still wins."""
+    from pathlib import Path
+
+    from hev_em.model.params import load_vehicle
+    from hev_em.nodes.em_node import EmNode
+
+    root = Path(__file__).resolve().parents[2]
+    s_hev = root / "config" / "s_hev.yaml"
+    own = load_vehicle(s_hev).strategy
+    p_hev = load_vehicle(root / "config" / "p_hev_midsize.yaml").strategy
+    assert (own.k_p_gpj, own.k_i_gpjs) != (p_hev.k_p_gpj, p_hev.k_i_gpjs)
+    args = ["--ros-args", "--params-file", str(root / "config" / "em_node.yaml")]
+    for extra, k_p in (([], own.k_p_gpj), (["-p", "k_p_gpj:=0.0003"], 0.0003)):
+        em = EmNode(context=rclpy_context, cli_args=[*args, "-p", f"vehicle:={s_hev}", *extra])
+        try:
+            assert (em.strategy.lam.k_p_gpj, em.strategy.lam.k_i_gpjs) == (k_p, own.k_i_gpjs)
+        finally:
+            em.destroy_node()

@@ -34,7 +34,7 @@ def _listener(context: Any) -> tuple[Node, list[PlantState], list[DiagnosticStat
     node.create_subscription(
         DiagnosticArray,
         topics.DIAGNOSTICS,
-        lambda m: diags.extend(s for s in m.status if s.name.startswith("plant_sim_node")),
+        lambda m: diags.extend(s for s in m.status if s.name == "/plant_sim_node"),
         topics.DIAGNOSTICS_QOS,
     )
     return node, states, diags
@@ -67,7 +67,8 @@ def test_without_em_node_every_step_falls_back(
     assert states[-1].fuel_total_g == ref.fuel_total_g
     assert states[-1].e_s_j == ref.e_s_j
     last = diags[-1]
-    assert last.level == DiagnosticStatus.WARN
+    assert last.level == DiagnosticStatus.ERROR  # every step fell back: a storm
+    assert "storm" in last.message
     values = {kv.key: kv.value for kv in last.values}
     assert values["fallbacks"] == str(n) and values["timeouts"] == str(n)
     assert str(n) in last.message

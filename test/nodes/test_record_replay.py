@@ -26,17 +26,21 @@ def test_bringup_records_every_step_in_sim_time(
     assert (bag / "metadata.yaml").is_file()
     reader = BagReader(bag)
     counts = reader.counts()
-    assert counts[topics.DRIVE_DEMAND] == counts[topics.EM_COMMAND] == n
-    assert counts[topics.PLANT_STATE] == n
-    assert counts[topics.BATTERY] == n + 1  # and the state after the cycle
+    assert (
+        counts[topics.resolved(topics.DRIVE_DEMAND)]
+        == counts[topics.resolved(topics.EM_COMMAND)]
+        == n
+    )
+    assert counts[topics.resolved(topics.PLANT_STATE)] == n
+    assert counts[topics.resolved(topics.BATTERY)] == n + 1  # and the state after the cycle
     assert topics.DIAGNOSTICS in counts and topics.CLOCK in counts
-    states = [m for m in reader.messages([topics.PLANT_STATE])]
+    states = [m for m in reader.messages([topics.resolved(topics.PLANT_STATE)])]
     assert [m.msg.step for m in states] == list(range(n))
     assert states[-1].msg.fuel_total_g == result["fuel_total_g"]
     assert states[-1].msg.e_s_j == result["e_s_end_j"]
     # Log time = simulation time: the end of each step for PlantState.
     assert [m.log_time_ns for m in states] == [(k + 1) * 1_000_000_000 for k in range(n)]
-    assert "transient_local" in reader.qos_profiles(topics.PLANT_STATE)
+    assert "transient_local" in reader.qos_profiles(topics.resolved(topics.PLANT_STATE))
     # The plant's vehicle (bringup's default: the bundled P-HEV) travels with the bag.
     vehicle = reader.mcap_metadata()["hev_em.vehicle"]
     assert vehicle["name"] == "p_hev_midsize"
@@ -72,7 +76,7 @@ def test_replayed_demand_stream_gives_the_recorded_commands(
 
     bag = tmp_path / "source"
     run_closed_loop(rclpy_context, cycle=str(short_cycle_csv), record=str(bag))
-    recorded = [m.msg for m in BagReader(bag).messages([topics.EM_COMMAND])]
+    recorded = [m.msg for m in BagReader(bag).messages([topics.resolved(topics.EM_COMMAND)])]
 
     listener = Node("test_replay_listener", context=rclpy_context)
     answers: list[EmCommand] = []
@@ -89,7 +93,7 @@ def test_replayed_demand_stream_gives_the_recorded_commands(
     # Every demand, every StorageState (with the one after the cycle), every /clock.
     counts = BagReader(bag).counts()
     assert player.published == sum(
-        counts[t] for t in (topics.DRIVE_DEMAND, topics.BATTERY, topics.CLOCK)
+        counts[topics.resolved(t)] for t in (topics.DRIVE_DEMAND, topics.BATTERY, topics.CLOCK)
     )
     assert spin_until(executor, lambda: len(answers) >= len(recorded), 10.0), len(answers)
     assert len(answers) == len(recorded)

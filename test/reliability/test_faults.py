@@ -53,7 +53,7 @@ class _Listener:
         executor.add_node(self.node)
 
     def _on_diag(self, msg: DiagnosticArray) -> None:
-        self.em_status += [s for s in msg.status if s.name.startswith("em_node")]
+        self.em_status += [s for s in msg.status if s.name == "/em_node"]
 
     def last_step(self) -> int:
         return max((s.step for s in self.states), default=-1)
@@ -103,9 +103,9 @@ def test_em_node_killed_and_restarted_mid_run(
 
     reader = BagReader(bag)
     assert not reader.truncated
-    states = [m.msg for m in reader.messages([topics.PLANT_STATE])]
+    states = [m.msg for m in reader.messages([topics.resolved(topics.PLANT_STATE)])]
     assert [s.step for s in states] == list(range(NEDC_STEPS)), "a step is missing in the log"
-    demands = [m.msg.step for m in reader.messages([topics.DRIVE_DEMAND])]
+    demands = [m.msg.step for m in reader.messages([topics.resolved(topics.DRIVE_DEMAND)])]
     assert demands == list(range(NEDC_STEPS))
     gap = [s.step for s in states if s.fallback_used]
     assert gap, "no step fell back while em_node was down"
@@ -121,7 +121,7 @@ def test_em_node_killed_and_restarted_mid_run(
     # The commands are in the log too, but for the restarted em_node's first ones: the
     # logger records a new writer only once it has discovered it, and transient-local
     # brings back just the last 100 (lockstep runs some 500 steps/s).
-    logged = {m.msg.step for m in reader.messages([topics.EM_COMMAND])}
+    logged = {m.msg.step for m in reader.messages([topics.resolved(topics.EM_COMMAND)])}
     assert {k for k in closed if k < gap[0]} <= logged
     after = [k for k in closed if k > gap[-1]]
     unlogged = [k for k in after if k not in logged]
