@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from hev_em import __version__
+from hev_em.nodes import lifecycle
 from hev_em.strategy.factory import STRATEGIES
 
 
@@ -404,6 +405,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("bag", metavar="BAG", help="an MCAP file or rosbag2 directory")
     p.add_argument("--vehicle", metavar="YAML", help="vehicle parameters of the run")
     _add_validate(sub)
+    lifecycle.add_cli(sub)
     return parser
 
 

@@ -185,20 +185,21 @@ def compose_vehicle(
 
 
 def finish_vehicle(exe: Any, graph: VehicleGraph) -> dict[str, Any]:
-    """After the plant's cycle: flush, let the logger take the last messages and close its
-    bag, hand control back (deactivate em_node); the plant's summary."""
+    """After the plant's cycle: flush, hand control back (deactivate em_node, which reports
+    it on /diagnostics), let the logger take the last messages and close its bag; the
+    plant's summary."""
     from rclpy.lifecycle import TransitionCallbackReturn
 
     plant = graph.plant
     plant.flush(1.0)
     result = dict(plant.finished.result() or {})
+    if graph.em.lifecycle_state == "active":  # before the logger closes: its last status
+        ok = graph.em.trigger_deactivate() == TransitionCallbackReturn.SUCCESS
+        result["em_node"] = graph.em.lifecycle_state if ok else "deactivate failed"
     if graph.logger is not None:
         _drain(exe, graph.logger, len(plant.states))
         graph.logger.close()
         result["record"] = str(graph.logger.writer.path)
-    if graph.em.lifecycle_state == "active":
-        ok = graph.em.trigger_deactivate() == TransitionCallbackReturn.SUCCESS
-        result["em_node"] = graph.em.lifecycle_state if ok else "deactivate failed"
     return result
 
 

@@ -195,7 +195,9 @@ class EmNode(LifecycleNode):
         self._active = False
         self._demands.clear()
         self.get_logger().info("inactive: not commanding (the plant falls back)")
-        return super().on_deactivate(state)
+        ret = super().on_deactivate(state)
+        self._publish_diagnostics()  # the status says so ('deactivating')
+        return ret
 
     def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._release()

@@ -9,12 +9,11 @@ state, is refused with the reason before anything is sent.
 
 from __future__ import annotations
 
+import argparse
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
-
-import lifecycle_msgs.srv
-from lifecycle_msgs.msg import Transition
 
 #: What the client may ask for; 'get' only reads the state.
 VERBS = ("get", "configure", "activate", "deactivate", "cleanup", "shutdown")
@@ -35,9 +34,7 @@ def guard_change_state(node: Any, on_refused: Callable[[str], None]) -> None:
     service = node._service_change_state
     serve = service.callback
 
-    def change_state(
-        req: lifecycle_msgs.srv.ChangeState.Request, resp: lifecycle_msgs.srv.ChangeState.Response
-    ) -> lifecycle_msgs.srv.ChangeState.Response:
+    def change_state(req: Any, resp: Any) -> Any:  # lifecycle_msgs/srv/ChangeState
         available = {label: tid for tid, label, *_ in node._state_machine.available_transitions}
         label, tid = req.transition.label, req.transition.id
         known = label in available if label else tid in available.values()
@@ -87,20 +84,26 @@ def run(node_name: str, verb: str, timeout_s: float = 10.0, context: Any = None)
 
 def _call(node: Any, srv_type: Any, name: str, request: Any, timeout_s: float) -> Any:
     """One service call; None if the service is not there or does not answer in time."""
-    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
 
     client = node.create_client(srv_type, name)
+    exe = SingleThreadedExecutor(context=node.context)
     try:
         if not client.wait_for_service(timeout_sec=timeout_s):
             return None
         future = client.call_async(request)
-        rclpy.spin_until_future_complete(node, future, timeout_sec=timeout_s)
+        exe.add_node(node)
+        exe.spin_until_future_complete(future, timeout_sec=timeout_s)
         return future.result() if future.done() else None
     finally:
+        exe.shutdown()
         node.destroy_client(client)
 
 
 def _ask(node: Any, target: str, verb: str, timeout_s: float) -> Outcome:
+    import lifecycle_msgs.srv
+    from lifecycle_msgs.msg import Transition
+
     got = _call(
         node,
         lifecycle_msgs.srv.GetState,
@@ -151,3 +154,22 @@ def _ask(node: Any, target: str, verb: str, timeout_s: float) -> Outcome:
             "/diagnostics say why)",
         )
     return Outcome(0, f"{target}: {verb}: {state} -> {now}")
+
+
+def add_cli(sub: Any) -> None:
+    """The ``hev-em lifecycle NODE VERB`` subcommand (ROS is imported only when it runs)."""
+    text = "get or change the lifecycle state of a managed node (em_node)"
+    p = sub.add_parser("lifecycle", help=text, description=text)
+    p.add_argument("node", metavar="NODE", help="node name, e.g. em_node or /car1/em_node")
+    p.add_argument("verb", metavar="VERB", help=" | ".join(VERBS))
+    p.add_argument("--timeout", type=float, default=10.0, help="seconds to wait for the node")
+    p.set_defaults(func=_cmd)
+
+
+def _cmd(args: argparse.Namespace) -> int:
+    out = run(args.node, args.verb, args.timeout)
+    print(
+        out.text if out.code == 0 else f"hev-em lifecycle: {out.text}",
+        file=sys.stdout if out.code == 0 else sys.stderr,
+    )
+    return out.code
