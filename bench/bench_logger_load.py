@@ -93,11 +93,12 @@ def _templates() -> list[tuple[str, Any]]:
     storage.soe_min, storage.soe_max = 0.2, 0.9
     command = EmCommand(p_em_w=-2_000.0, engine_on=True, p_s_w=-2_700.0, lambda_gpj=7.7e-5)
     state = PlantState(t_s=1.0, fuel_rate_gps=0.9, fuel_total_g=100.0, p_m_w=10_000.0, soe=0.75)
+    # By their names in the root namespace: what the bag's channels are called.
     return [
-        (topics.DRIVE_DEMAND, demand),
-        (topics.BATTERY, storage),
-        (topics.EM_COMMAND, command),
-        (topics.PLANT_STATE, state),
+        (topics.resolved(topics.DRIVE_DEMAND), demand),
+        (topics.resolved(topics.BATTERY), storage),
+        (topics.resolved(topics.EM_COMMAND), command),
+        (topics.resolved(topics.PLANT_STATE), state),
     ]
 
 

@@ -45,11 +45,41 @@ def nodes_markdown() -> str:
         "",
         markdown_table(),
         "",
+        "Relative names (`hev/...`) resolve in the node's namespace: `/hev/...` with none, "
+        "`/car1/hev/...` under `--ros-args -r __ns:=/car1`. `/clock` and `/diagnostics` are "
+        "absolute; a second vehicle in the same graph remaps `/clock:=/car1/clock` on each of "
+        "its nodes (bringup `--namespace car1` does), so two lockstep plants never share a "
+        "clock. mcap_logger_node records each topic under its fully qualified name; "
+        "bag_player_node replays `/hev/...` or `/<ns>/hev/...` channels onto the relative "
+        "names.",
+        "",
+        "QoS: every endpoint's reliability, durability, history and depth is a read-only "
+        "parameter `qos_overrides.<fully qualified topic>.publisher|subscription.<policy>` "
+        "(rclpy's QoSOverridingOptions), e.g. "
+        "`-p qos_overrides./hev/drive_demand.subscription.depth:=50`. An incompatible-QoS "
+        "event on any endpoint of em_node, plant_sim_node or mcap_logger_node is logged and "
+        "raised on /diagnostics as ERROR naming the topic and the policy.",
+        "",
+        "Diagnostics: one status per node, named by its fully qualified name (`/em_node`, "
+        "`/car1/em_node`); OK, WARN (malformed input answered safe, a fallback), ERROR "
+        "(incompatible QoS; a storm: 10 of the last 20 steps fell back or were clamped; a "
+        "failed configure), STALE (an active em_node without demand for `stale_timeout_s`); "
+        "stamped on /clock's timeline under `use_sim_time`.",
+        "",
+        "Lifecycle: em_node is a managed node (unconfigured, inactive, active, finalized). "
+        "`configure` loads and validates the vehicle and the law and creates the topics, "
+        "`activate` starts commanding, `deactivate` stops it (the plant falls back on its "
+        "command timeout), `cleanup` and `shutdown` release. `autostart` (default true) does "
+        "configure and activate at start; `hev-em lifecycle NODE "
+        "get|configure|activate|deactivate|cleanup|shutdown` drives it over the lifecycle_msgs "
+        "services.",
+        "",
         "## Parameters",
         "",
         "Set them with `--ros-args -p name:=value` or `--params-file config/<node>.yaml`. "
         "A bad value stops the node at start with one line on stderr and exit code 2. "
-        "Defaults written as *the vehicle's ...* come from the vehicle file.",
+        "Defaults written as *the vehicle's ...* come from the vehicle file and are not in "
+        "the shipped parameter files: each vehicle's own applies unless given with `-p`.",
     ]
     for table in TABLES:
         parts += ["", table.markdown()]

@@ -20,9 +20,9 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from hev_em.bag import BagReader
 from hev_em.cycles import load_cycle
+from hev_em.messages.topics import CLOSED_LOOP
 from hev_em.model.demand import demand_series
 from hev_em.model.factory import make_topology
-from hev_em.messages.topics import CLOSED_LOOP
 from hev_em.model.params import load_vehicle
 from hev_em.nodes import convert, topics
 from hev_em.sim.plant import Plant

@@ -152,7 +152,7 @@ def test_plant_killed_em_node_reports_stale_input(
 
     def stale() -> bool:
         return any(
-            s.level == DiagnosticStatus.WARN and "stale" in s.message
+            s.level == DiagnosticStatus.STALE and "stale" in s.message
             for s in listener.em_status[n_before:]
         )
 
