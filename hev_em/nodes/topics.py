@@ -28,6 +28,7 @@ from rclpy.qos_overriding_options import InvalidQosOverridesError, QoSOverriding
 from hev_em.messages.topics import (
     BATTERY,
     CLOCK,
+    CLOSED_LOOP,
     DIAGNOSTICS,
     DRIVE_DEMAND,
     EM_COMMAND,
@@ -45,6 +46,7 @@ __all__ = [
     "BATTERY",
     "CLOCK",
     "CLOCK_QOS",
+    "CLOSED_LOOP",
     "DIAGNOSTICS",
     "DIAGNOSTICS_QOS",
     "DRIVE_DEMAND",

@@ -68,7 +68,18 @@ def test_em_node_killed_and_restarted_mid_run(
 ) -> None:
     bag = tmp_path / "run.mcap"
     listener = _Listener(rclpy_context, executor)
-    logger = spawn("mcap_logger_node", "-p", f"path:={bag}")
+    # The logger process asks for the /hev history (the plant and em_node offer it): with the
+    # default volatile readers a loaded machine lost 4 to 121 PlantStates of this run (three
+    # runs of three), with transient-local none (README, "Limits measured").
+    tl = [
+        a
+        for t in topics.CLOSED_LOOP
+        for a in (
+            "-p",
+            f"qos_overrides.{topics.resolved(t)}.subscription.durability:=transient_local",
+        )
+    ]
+    logger = spawn("mcap_logger_node", "-p", f"path:={bag}", *tl)
     em = spawn("em_node", "-p", "stale_timeout_s:=30.0")
     plant = spawn(
         "plant_sim_node",
