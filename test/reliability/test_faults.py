@@ -69,7 +69,7 @@ def test_em_node_killed_and_restarted_mid_run(
     bag = tmp_path / "run.mcap"
     listener = _Listener(rclpy_context, executor)
     # The logger process asks for the /hev history (the plant and em_node offer it): with the
-    # default volatile readers a loaded machine lost 4 to 121 PlantStates of this run (three
+    # default volatile readers a loaded machine lost 0, 121 and 70 PlantStates of this run (three
     # runs of three), with transient-local none (README, "Limits measured").
     tl = [
         a
