@@ -34,6 +34,12 @@ def build_parser() -> argparse.ArgumentParser:
         "(--ros-args ...) are passed to rclpy.",
     )
     p.add_argument("--vehicle", default="", help="vehicle YAML (default: the bundled P-HEV)")
+    p.add_argument(
+        "--controller-vehicle", default="", help="em_node's vehicle YAML (default: --vehicle)"
+    )
+    p.add_argument("--soe-bias", type=float, default=0.0, help="bias of the SOE em_node is told")
+    p.add_argument("--soe-noise", type=float, default=0.0, help="SOE noise sigma em_node is told")
+    p.add_argument("--soe-noise-seed", type=int, default=0, help="seed of the SOE noise")
     p.add_argument("--cycle", default="nedc", help="bundled cycle name or CSV path")
     p.add_argument("--strategy", default="ecms-pi", help="baseline | ecms | ecms-pi")
     p.add_argument("--lambda-gpj", type=float, default=None, help="constant lambda of ecms [g/J]")
@@ -90,6 +96,22 @@ def _drain(exe: Any, logger: Any, n_steps: int, timeout_s: float = 5.0) -> None:
             return
 
 
+def _check_same_topology(car_file: str, controller_file: str) -> None:
+    """em_node's model must be of the car's topology (NodeConfigError names both)."""
+    from hev_em.model.params import ConfigError, load_vehicle
+    from hev_em.nodes.node_params import NodeConfigError
+
+    try:
+        car, ctrl = load_vehicle(car_file), load_vehicle(controller_file)
+    except ConfigError as exc:
+        raise NodeConfigError(str(exc)) from None
+    if car.topology != ctrl.topology:
+        raise NodeConfigError(
+            f"--controller-vehicle {controller_file}: a {ctrl.topology} vehicle cannot "
+            f"control the {car.topology} car {car.name}"
+        )
+
+
 @dataclass
 class VehicleGraph:
     """One vehicle's nodes in a process: the plant, em_node and, if recording, a logger."""
@@ -116,6 +138,10 @@ def compose_vehicle(
     mode: str = "lockstep",
     rate_factor: float = 1.0,
     record: str | None = None,
+    controller_vehicle: str = "",
+    soe_bias: float = 0.0,
+    soe_noise_sigma: float = 0.0,
+    soe_noise_seed: int = 0,
     use_sim_time: bool = True,
 ) -> VehicleGraph:
     """Create one vehicle's nodes in `namespace` and bring em_node up (configure, then
@@ -123,7 +149,8 @@ def compose_vehicle(
     /clock to <namespace>/clock, so two vehicles in one graph keep their own time. With
     `use_sim_time` em_node and the logger run on the plant's /clock (their /diagnostics
     too); the plant stamps its own with the time it publishes. A bad parameter raises
-    NodeConfigError; nodes already made are destroyed."""
+    NodeConfigError; nodes already made are destroyed. em_node runs on `controller_vehicle`
+    (default: the car's `vehicle`) and is told the SOE with the given bias and noise."""
     from rclpy.lifecycle import TransitionCallbackReturn
     from rclpy.parameter import Parameter
 
@@ -138,8 +165,10 @@ def compose_vehicle(
     if remap:
         common["cli_args"] = ["--ros-args", "-r", remap]
     sim = Parameter("use_sim_time", value=use_sim_time)
+    if controller_vehicle:
+        _check_same_topology(vehicle or str(default_vehicle_path()), controller_vehicle)
     em_params = [
-        Parameter("vehicle", value=vehicle),
+        Parameter("vehicle", value=controller_vehicle or vehicle),
         Parameter("strategy", value=strategy),
         Parameter("modes", value=modes),
         Parameter("autostart", value=False),
@@ -154,6 +183,9 @@ def compose_vehicle(
         Parameter("rate_factor", value=float(rate_factor)),
         Parameter("min_subscribers", value=2 if record else 1),
         sim,
+        Parameter("soe_bias", value=float(soe_bias)),
+        Parameter("soe_noise_sigma", value=float(soe_noise_sigma)),
+        Parameter("soe_noise_seed", value=int(soe_noise_seed)),
     ]
     made: list[Any] = []
     try:
@@ -262,6 +294,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 executor=opts.executor,
                 namespace=opts.namespace,
                 use_sim_time=not opts.wall_time,
+                controller_vehicle=opts.controller_vehicle,
+                soe_bias=opts.soe_bias,
+                soe_noise_sigma=opts.soe_noise,
+                soe_noise_seed=opts.soe_noise_seed,
             )
         except (KeyboardInterrupt, ExternalShutdownException):
             return 130
