@@ -93,9 +93,10 @@ def _channel(name: str, available: dict[str, str]) -> str:
 
 
 def _published_name(channel: str) -> str:
-    """'/hev/battery' and '/car1/hev/battery' replay on hev/battery; others as recorded."""
+    """'/hev/battery' and '/car1/hev/battery' replay on hev/battery, '/car1/clock' on /clock
+    (remapped as the player's vehicle wants); others as recorded."""
     for t in topics.GRAPH:
-        if not t.startswith("/") and channel.endswith("/" + t):
+        if channel.endswith(t if t.startswith("/") else "/" + t):
             return t
     return channel
 

@@ -116,13 +116,12 @@ def clock_remap(namespace: str) -> str:
 def find_recorded(name: str, available: Iterable[str]) -> str | None:
     """The channel of a bag that holds graph topic `name`: its root-namespace name (what
     bags recorded before topics were relative hold), else the one namespaced name that ends
-    in it (``/car1/hev/battery``); None if there is none or more than one."""
+    in it (``/car1/hev/battery``, a vehicle's remapped ``/car1/clock``); None if there is none
+    or more than one."""
     names = list(available)
     root = resolved(name)
     if root in names:
         return root
-    if name.startswith("/"):
-        return None
     found = [n for n in names if n.endswith(root)]
     return found[0] if len(found) == 1 else None
 

@@ -179,3 +179,18 @@ def test_two_vehicles_side_by_side_each_equal_their_offline_run(
         assert result["e_s_end_j"] == offline.e_s_end_j, ns
         assert result["em_node"] == "inactive"
         _bag_check(tmp_path / f"{ns}.mcap", ns, demand.n_steps, offline.fuel_g)
+
+
+def test_qos_overrides_apply_per_endpoint(rclpy_context: Any) -> None:
+    """A parameter moves one endpoint's QoS (the fully qualified topic names it), so a
+    best-effort peer can be met on purpose; the other endpoints keep the table's QoS."""
+    from hev_em.nodes.em_node import EmNode
+
+    rule = "qos_overrides./car1/hev/drive_demand.subscription.reliability:=best_effort"
+    em = EmNode(context=rclpy_context, namespace="car1", cli_args=["--ros-args", "-p", rule])
+    try:
+        got = {s.topic_name: s.qos_profile.reliability for s in em.subscriptions}
+        assert got["/car1/hev/drive_demand"] == ReliabilityPolicy.BEST_EFFORT, got
+        assert got["/car1/hev/battery"] == ReliabilityPolicy.RELIABLE, got
+    finally:
+        em.destroy_node()

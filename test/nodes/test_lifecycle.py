@@ -129,3 +129,14 @@ def test_a_failed_configure_stays_unconfigured_with_the_reason(rclpy_context: An
         assert em.lifecycle_state == "active"
     finally:
         em.destroy_node()
+
+
+def test_the_cli_refuses_an_unknown_transition_in_one_line(capsys: Any) -> None:
+    from hev_em.cli import main
+
+    assert main(["lifecycle", "em_node", "fly"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [
+        "hev-em lifecycle: unknown transition 'fly': one of get, configure, activate, "
+        "deactivate, cleanup, shutdown"
+    ]

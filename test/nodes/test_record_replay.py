@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import pytest
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -67,24 +68,43 @@ def test_logger_process_closes_the_bag_on_sigint(
     assert reader.message_count == 0
 
 
+@pytest.mark.parametrize(
+    ("recorded_in", "replayed_in"),
+    [("", ""), ("car1", "car3")],
+    ids=["root", "car1-bag-into-car3"],
+)
 def test_replayed_demand_stream_gives_the_recorded_commands(
-    rclpy_context: Any, executor: Any, spin_until: Any, short_cycle_csv: Path, tmp_path: Path
+    rclpy_context: Any,
+    executor: Any,
+    spin_until: Any,
+    short_cycle_csv: Path,
+    tmp_path: Path,
+    recorded_in: str,
+    replayed_in: str,
 ) -> None:
+    """A bag recorded in the root (channels /hev/...) or in a namespace (/car1/hev/...)
+    replays onto the relative names: into em_node in the player's own namespace."""
     from hev_em.nodes.em_node import EmNode
     from hev_em_sim.bag_player_node import BagPlayerNode
     from hev_em_sim.bringup import run_closed_loop
 
     bag = tmp_path / "source"
-    run_closed_loop(rclpy_context, cycle=str(short_cycle_csv), record=str(bag))
-    recorded = [m.msg for m in BagReader(bag).messages([topics.resolved(topics.EM_COMMAND)])]
+    run_closed_loop(
+        rclpy_context, cycle=str(short_cycle_csv), record=str(bag), namespace=recorded_in
+    )
+    source = f"/{recorded_in}" if recorded_in else "/"
+    channel = topics.resolved(topics.EM_COMMAND, source)
+    recorded = [m.msg for m in BagReader(bag).messages([channel])]
 
-    listener = Node("test_replay_listener", context=rclpy_context)
+    ns = {"namespace": replayed_in} if replayed_in else {}
+    listener = Node("test_replay_listener", context=rclpy_context, **ns)
     answers: list[EmCommand] = []
     listener.create_subscription(EmCommand, topics.EM_COMMAND, answers.append, topics.HEV_QOS)
-    em = EmNode(context=rclpy_context)
+    em = EmNode(context=rclpy_context, **ns)
     player = BagPlayerNode(
         context=rclpy_context,
         parameter_overrides=[Parameter("path", value=str(bag)), Parameter("rate", value=100.0)],
+        **ns,
     )
     for node in (listener, em, player):
         executor.add_node(node)
@@ -92,8 +112,11 @@ def test_replayed_demand_stream_gives_the_recorded_commands(
     assert player.finished.done()
     # Every demand, every StorageState (with the one after the cycle), every /clock.
     counts = BagReader(bag).counts()
-    assert player.published == sum(
-        counts[topics.resolved(t)] for t in (topics.DRIVE_DEMAND, topics.BATTERY, topics.CLOCK)
+    clock = f"/{recorded_in}/clock" if recorded_in else topics.CLOCK  # bringup's remap
+    assert (
+        player.published
+        == sum(counts[topics.resolved(t, source)] for t in (topics.DRIVE_DEMAND, topics.BATTERY))
+        + counts[clock]
     )
     assert spin_until(executor, lambda: len(answers) >= len(recorded), 10.0), len(answers)
     assert len(answers) == len(recorded)
