@@ -82,11 +82,16 @@ def run(node_name: str, verb: str, timeout_s: float = 10.0, context: Any = None)
             rclpy.try_shutdown()
 
 
-def _call(node: Any, srv_type: Any, name: str, request: Any, timeout_s: float) -> Any:
-    """One service call; None if the service is not there or does not answer in time."""
+def _call(node: Any, target: str, service: str, timeout_s: float, request: Any = None) -> Any:
+    """One call of `target`'s lifecycle service (get_state, ...; the lifecycle_msgs type of
+    the same name); None if the service is not there or does not answer in time."""
+    import lifecycle_msgs.srv
+
+    srv_type = getattr(lifecycle_msgs.srv, "".join(w.title() for w in service.split("_")))
+    request = srv_type.Request() if request is None else request
     from rclpy.executors import SingleThreadedExecutor
 
-    client = node.create_client(srv_type, name)
+    client = node.create_client(srv_type, f"{target}/{service}")
     exe = SingleThreadedExecutor(context=node.context)
     try:
         if not client.wait_for_service(timeout_sec=timeout_s):
@@ -104,25 +109,13 @@ def _ask(node: Any, target: str, verb: str, timeout_s: float) -> Outcome:
     import lifecycle_msgs.srv
     from lifecycle_msgs.msg import Transition
 
-    got = _call(
-        node,
-        lifecycle_msgs.srv.GetState,
-        f"{target}/get_state",
-        lifecycle_msgs.srv.GetState.Request(),
-        timeout_s,
-    )
+    got = _call(node, target, "get_state", timeout_s)
     if got is None:
         return Outcome(EXIT_NO_NODE, f"{target}: no lifecycle node answers (is it running?)")
     state = got.current_state.label
     if verb == "get":
         return Outcome(0, f"{target}: {state}")
-    listed = _call(
-        node,
-        lifecycle_msgs.srv.GetAvailableTransitions,
-        f"{target}/get_available_transitions",
-        lifecycle_msgs.srv.GetAvailableTransitions.Request(),
-        timeout_s,
-    )
+    listed = _call(node, target, "get_available_transitions", timeout_s)
     available = (
         {t.transition.label: t.transition.id for t in listed.available_transitions}
         if listed is not None
@@ -138,14 +131,8 @@ def _ask(node: Any, target: str, verb: str, timeout_s: float) -> Outcome:
     req = lifecycle_msgs.srv.ChangeState.Request(
         transition=Transition(id=available[label], label=label)
     )
-    done = _call(node, lifecycle_msgs.srv.ChangeState, f"{target}/change_state", req, timeout_s)
-    after = _call(
-        node,
-        lifecycle_msgs.srv.GetState,
-        f"{target}/get_state",
-        lifecycle_msgs.srv.GetState.Request(),
-        timeout_s,
-    )
+    done = _call(node, target, "change_state", timeout_s, req)
+    after = _call(node, target, "get_state", timeout_s)
     now = after.current_state.label if after is not None else "unknown"
     if done is None or not done.success:
         return Outcome(

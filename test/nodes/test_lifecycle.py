@@ -68,9 +68,7 @@ def test_every_transition_over_the_services(rclpy_context: Any, spun_em: Any) ->
     try:
         for transition in (Transition(label="fly"), Transition(id=99)):
             req = lifecycle_msgs.srv.ChangeState.Request(transition=transition)
-            resp = lifecycle._call(
-                client_node, lifecycle_msgs.srv.ChangeState, "/em_node/change_state", req, 20.0
-            )
+            resp = lifecycle._call(client_node, "/em_node", "change_state", 20.0, req)
             assert resp is not None and not resp.success
     finally:
         client_node.destroy_node()
