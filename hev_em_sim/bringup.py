@@ -4,9 +4,10 @@ plant_sim_node and em_node (and mcap_logger_node with --record, given the plant'
 file to record) are composed in one executor and run one closed loop over a drive cycle.
 bringup is em_node's lifecycle manager: it starts it unconfigured (autostart false),
 configures and activates it before the plant's first step and deactivates it at the end.
-With --namespace every node runs in that namespace and remaps /clock to <ns>/clock;
-the process exits when the cycle ends and prints the plant's summary (fuel, final SOE,
-fallbacks). A SingleThreadedExecutor is the default: the lockstep loop is sequential anyway,
+With --namespace every node runs in that namespace and remaps /clock to <ns>/clock, so a
+second vehicle can run beside it in the same graph; em_node and the logger run on the
+plant's /clock (use_sim_time) unless --wall-time. The process exits when the cycle ends and
+prints the plant's summary (fuel, final SOE, fallbacks). A SingleThreadedExecutor is the default: the lockstep loop is sequential anyway,
 and one thread avoids the hand-over cost a MultiThreadedExecutor pays per callback.
 """
 

@@ -29,6 +29,13 @@ from hev_em.sim.run import Run
 #: topics.find_recorded).
 DEMAND, BATTERY, COMMAND, PLANT = map(topics.resolved, topics.CLOSED_LOOP)
 
+
+def _ch(reader: BagReader, root_name: str) -> str:
+    """The bag's channel of a closed-loop topic: its root name, or the one namespaced name
+    that ends in it (a vehicle recorded under /car1: /car1/hev/drive_demand)."""
+    return topics.find_recorded(root_name.lstrip("/"), reader.topics()) or root_name
+
+
 #: The DriveDemand fields, as the field table has them (step first).
 _DEMAND_FIELDS = fields.DEMAND.names
 #: The PlantState fields a Run has a signal for (all but the text and the distance).
@@ -92,7 +99,7 @@ def _last_per_step(arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
 
 def demand_from_bag(reader: BagReader, name: str) -> DemandSeries:
     """The DemandSeries of a recording, one step per recorded step index."""
-    a = _last_per_step(reader.to_arrays(DEMAND, _DEMAND_FIELDS))
+    a = _last_per_step(reader.to_arrays(_ch(reader, DEMAND), _DEMAND_FIELDS))
     steps = a["step"]
     if steps.size == 0:
         raise BagError(f"{name}: no {DEMAND} messages")
@@ -129,10 +136,10 @@ def run_from_bag(
     reader: BagReader, demand: DemandSeries, e_s0_j: float, model: Topology, name: str
 ) -> Run:
     """The recorded closed loop as a Run (what the plant applied, step by step)."""
-    p = _last_per_step(reader.to_arrays(PLANT, _PLANT_FIELDS))
+    p = _last_per_step(reader.to_arrays(_ch(reader, PLANT), _PLANT_FIELDS))
     lam = np.zeros(demand.n_steps)
-    if COMMAND in reader.topics():
-        c = _last_per_step(reader.to_arrays(COMMAND, ("step", "lambda_gpj")))
+    if _ch(reader, COMMAND) in reader.topics():
+        c = _last_per_step(reader.to_arrays(_ch(reader, COMMAND), ("step", "lambda_gpj")))
         idx = c["step"].astype(np.int64)
         ok = idx < demand.n_steps
         lam[idx[ok]] = c["lambda_gpj"][ok]
@@ -174,16 +181,18 @@ def compare_bag(
     if reader.truncated and reader.message_count == 0:
         raise BagError(f"{bag}: truncated before its first complete chunk; nothing to compare")
     for topic in (DEMAND, PLANT, BATTERY):
-        if topic not in reader.topics():
+        if _ch(reader, topic) not in reader.topics():
             raise BagError(f"{bag}: no {topic} topic; is this a closed-loop recording?")
     vehicle, vehicle_from, note = choose_vehicle(reader, vehicle_path)
     ident = VehicleIdentity.of(vehicle)
     model = make_topology(vehicle)
     demand = demand_from_bag(reader, bag.stem)
     plant = _last_per_step(
-        reader.to_arrays(PLANT, ("step", "fuel_total_g", "e_s_j", "soe", "fallback_used"))
+        reader.to_arrays(
+            _ch(reader, PLANT), ("step", "fuel_total_g", "e_s_j", "soe", "fallback_used")
+        )
     )
-    battery = _last_per_step(reader.to_arrays(BATTERY, ("step", "e_s_j")))
+    battery = _last_per_step(reader.to_arrays(_ch(reader, BATTERY), ("step", "e_s_j")))
     if plant["step"].size != demand.n_steps:
         raise BagError(
             f"{bag}: {plant['step'].size} plant states for {demand.n_steps} demand steps "
@@ -193,8 +202,10 @@ def compare_bag(
     e_end = float(plant["e_s_j"][-1])
     fuel = float(plant["fuel_total_g"][-1])
     lam_mean = 0.0
-    if COMMAND in reader.topics():
-        lam = reader.to_arrays(COMMAND, ("lambda_gpj",))["lambda_gpj"].astype(np.float64)
+    if _ch(reader, COMMAND) in reader.topics():
+        lam = reader.to_arrays(_ch(reader, COMMAND), ("lambda_gpj",))["lambda_gpj"].astype(
+            np.float64
+        )
         lam_mean = float(np.mean(lam[np.isfinite(lam)])) if lam.size else 0.0
     corrected = fuel - lam_mean * (e_end - e_s0)
     soe0 = e_s0 / model.battery.e_cap_j

@@ -133,7 +133,7 @@ def test_incompatible_qos_is_an_error_naming_topic_and_policy(
     assert "subscription /hev/em_command (RELIABILITY)" in st.message, st.message
 
 
-def _bag_check(bag: Path, ns: str, n: int, fuel_g: float) -> None:
+def _bag_check(bag: Path, ns: str, n: int, fuel_g: float, vehicle_name: str) -> None:
     """The vehicle's bag: its own namespaced channels and clock, n steps, the run's fuel,
     every /diagnostics stamp on the simulation timeline (not wall time)."""
     reader = BagReader(bag)
@@ -149,6 +149,11 @@ def _bag_check(bag: Path, ns: str, n: int, fuel_g: float) -> None:
     assert {f"/{ns}/em_node", f"/{ns}/plant_sim_node"} <= names, names
     own = [m for m in diag if all(s.name.startswith(f"/{ns}/") for s in m.msg.status)]
     assert own and all(m.msg.header.stamp.sec <= n for m in own), [m.msg.header.stamp for m in own]
+    # hev-em compare finds the namespaced channels and names the vehicle the bag carries.
+    from hev_em.analysis.compare import compare_bag
+
+    obj, _text = compare_bag(bag, soe_res=1e-3)
+    assert (obj["steps"], obj["fuel_g"], obj["vehicle"]) == (n, fuel_g, vehicle_name)
 
 
 def test_two_vehicles_side_by_side_each_equal_their_offline_run(
@@ -178,7 +183,8 @@ def test_two_vehicles_side_by_side_each_equal_their_offline_run(
         assert result["fuel_total_g"] == offline.fuel_g, ns
         assert result["e_s_end_j"] == offline.e_s_end_j, ns
         assert result["em_node"] == "inactive"
-        _bag_check(tmp_path / f"{ns}.mcap", ns, demand.n_steps, offline.fuel_g)
+        vehicle_name = load_vehicle(cars[ns]).name
+        _bag_check(tmp_path / f"{ns}.mcap", ns, demand.n_steps, offline.fuel_g, vehicle_name)
 
 
 def test_qos_overrides_apply_per_endpoint(rclpy_context: Any) -> None:
