@@ -7,8 +7,9 @@ configures and activates it before the plant's first step and deactivates it at 
 With --namespace every node runs in that namespace and remaps /clock to <ns>/clock, so a
 second vehicle can run beside it in the same graph; em_node and the logger run on the
 plant's /clock (use_sim_time) unless --wall-time. The process exits when the cycle ends and
-prints the plant's summary (fuel, final SOE, fallbacks). A SingleThreadedExecutor is the default: the lockstep loop is sequential anyway,
-and one thread avoids the hand-over cost a MultiThreadedExecutor pays per callback.
+prints the plant's summary (fuel, final SOE, fallbacks). A SingleThreadedExecutor is the
+default: the lockstep loop is sequential anyway, and one thread avoids the hand-over cost a
+MultiThreadedExecutor pays per callback.
 """
 
 from __future__ import annotations

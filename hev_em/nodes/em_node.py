@@ -333,6 +333,8 @@ class EmNode(LifecycleNode):
                     successful=False,
                     reason=f"{p.name} must be a finite number in [0, {limit:g}], got {v!r}",
                 )
+            if self.strategy is None:
+                continue  # not configured: configure takes the value
             if self._pi is None:
                 return SetParametersResult(
                     successful=False,
