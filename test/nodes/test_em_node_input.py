@@ -194,3 +194,25 @@ def test_step_zero_again_is_a_new_run(peer: _Peer, model: ParallelHybrid, nedc_d
     assert [(c.step, c.lambda_gpj, c.p_em_w) for c in second] == [
         (c.step, c.lambda_gpj, c.p_em_w) for c in first
     ]
+
+
+def test_a_storm_of_safe_answers_is_an_error(
+    peer: _Peer, model: ParallelHybrid, nedc_demand
+) -> None:
+    """Ten of the last twenty steps answered with the safe command: ERROR, not WARN."""
+    from hev_em.nodes.diagnostics import STORM_COUNT
+
+    e_s = model.vehicle.battery.soe0 * model.battery.e_cap_j
+    for k in range(STORM_COUNT):
+        demand = convert.demand_to_msg(nedc_demand.at(k))
+        demand.p_d_w = math.nan
+        _assert_safe(
+            peer.exchange(convert.storage_to_msg(k, float(k), e_s, model.battery), demand), model, k
+        )
+    assert peer.spin_until(
+        peer.executor,
+        lambda: any(
+            s.level == DiagnosticStatus.ERROR and "storm" in s.message for s in peer.diagnostics
+        ),
+        10.0,
+    ), [(s.level, s.message) for s in peer.diagnostics[-3:]]
