@@ -1,10 +1,15 @@
 """ROS 2 executable bringup: the whole hev_em graph in one process.
 
 plant_sim_node and em_node (and mcap_logger_node with --record, given the plant's vehicle
-file to record) are composed in one executor and run one closed loop over a drive cycle;
-the process exits when the cycle ends and prints the plant's summary (fuel, final SOE,
-fallbacks). A SingleThreadedExecutor is the default: the lockstep loop is sequential anyway,
-and one thread avoids the hand-over cost a MultiThreadedExecutor pays per callback.
+file to record) are composed in one executor and run one closed loop over a drive cycle.
+bringup is em_node's lifecycle manager: it starts it unconfigured (autostart false),
+configures and activates it before the plant's first step and deactivates it at the end.
+With --namespace every node runs in that namespace and remaps /clock to <ns>/clock, so a
+second vehicle can run beside it in the same graph; em_node and the logger run on the
+plant's /clock (use_sim_time) unless --wall-time. The process exits when the cycle ends and
+prints the plant's summary (fuel, final SOE, fallbacks). A SingleThreadedExecutor is the
+default: the lockstep loop is sequential anyway, and one thread avoids the hand-over cost a
+MultiThreadedExecutor pays per callback.
 """
 
 from __future__ import annotations
@@ -14,6 +19,7 @@ import json
 import sys
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 from hev_em.nodes.param_table import parser
@@ -76,6 +82,16 @@ def build_parser() -> argparse.ArgumentParser:
         help="single (default: SingleThreadedExecutor, fastest) or multi (MultiThreadedExecutor:"
         " about 2x slower for the sequential lockstep loop, and it can stall a step until the "
         "command timeout, which then falls back; see bench/results/closed_loop.md)",
+    )
+    p.add_argument(
+        "--namespace",
+        default="",
+        help="the vehicle's namespace, e.g. car1: topics /car1/hev/..., clock /car1/clock",
+    )
+    p.add_argument(
+        "--wall-time",
+        action="store_true",
+        help="run em_node and the logger on wall time (default: use_sim_time, the plant's /clock)",
     )
     p.add_argument("--json", action="store_true", help="print the summary as a JSON object")
     for node, flag in PARAMS_FILE_OPTIONS.items():
@@ -169,9 +185,24 @@ def _check_same_topology(car_file: str, controller_file: str) -> None:
         )
 
 
-def run_closed_loop(
+@dataclass
+class VehicleGraph:
+    """One vehicle's nodes in a process: the plant, em_node and, if recording, a logger."""
+
+    namespace: str
+    em: Any
+    plant: Any
+    logger: Any = None
+
+    @property
+    def nodes(self) -> list[Any]:
+        return [n for n in (self.em, self.logger, self.plant) if n is not None]
+
+
+def compose_vehicle(
     context: Any = None,
     *,
+    namespace: str = "",
     vehicle: str = "",
     cycle: str = "nedc",
     strategy: str = "ecms-pi",
@@ -180,30 +211,43 @@ def run_closed_loop(
     mode: str = "lockstep",
     rate_factor: float = 1.0,
     record: str | None = None,
-    executor: str = "single",
     controller_vehicle: str = "",
     soe_bias: float = 0.0,
     soe_noise_sigma: float = 0.0,
     soe_noise_seed: int = 0,
+    use_sim_time: bool = True,
     params_files: dict[str, str] | None = None,
-) -> dict[str, Any]:
-    """Compose the nodes in `context` (initialised by the caller), run one cycle, return the
-    plant's summary. em_node runs on `controller_vehicle` (default: the car's `vehicle`) and
-    is told the SOE with the given bias and noise. `params_files` maps a node name to its
-    parameter file; the arguments here win over it. A bad parameter raises NodeConfigError."""
-    import rclpy.executors
+) -> VehicleGraph:
+    """Create one vehicle's nodes in `namespace` and bring em_node up (configure, then
+    activate: bringup is its lifecycle manager). In a namespace every node also remaps
+    /clock to <namespace>/clock, so two vehicles in one graph keep their own time. With
+    `use_sim_time` em_node and the logger run on the plant's /clock (their /diagnostics
+    too); the plant stamps its own with the time it publishes. A bad parameter raises
+    NodeConfigError; nodes already made are destroyed. em_node runs on `controller_vehicle`
+    (default: the car's `vehicle`) and is told the SOE with the given bias and noise.
+    `params_files` maps a node name to its parameter file; the arguments here win over it."""
+    from rclpy.lifecycle import TransitionCallbackReturn
     from rclpy.parameter import Parameter
 
     from hev_em.nodes.em_node import EmNode
+    from hev_em.nodes.node_params import NodeConfigError
+    from hev_em.nodes.topics import clock_remap
     from hev_em.share import default_vehicle_path
     from hev_em_sim.plant_sim_node import PlantSimNode
 
+    remap = clock_remap(namespace)
+    common: dict[str, Any] = {"context": context, "namespace": namespace}
+    if remap:
+        common["cli_args"] = ["--ros-args", "-r", remap]
+    sim = Parameter("use_sim_time", value=use_sim_time)
     if controller_vehicle:
         _check_same_topology(vehicle or str(default_vehicle_path()), controller_vehicle)
     em_params = [
         Parameter("vehicle", value=controller_vehicle or vehicle),
         Parameter("strategy", value=strategy),
         Parameter("modes", value=modes),
+        Parameter("autostart", value=False),
+        sim,
     ]
     if lambda_gpj is not None:
         em_params.append(Parameter("lambda_gpj", value=float(lambda_gpj)))
@@ -213,6 +257,7 @@ def run_closed_loop(
         Parameter("mode", value=mode),
         Parameter("rate_factor", value=float(rate_factor)),
         Parameter("min_subscribers", value=2 if record else 1),
+        sim,
         Parameter("soe_bias", value=float(soe_bias)),
         Parameter("soe_noise_sigma", value=float(soe_noise_sigma)),
         Parameter("soe_noise_seed", value=int(soe_noise_seed)),
@@ -220,42 +265,82 @@ def run_closed_loop(
     files = params_files or {}
     em_params = file_params(files.get("em_node"), "em_node") + em_params
     plant_params = file_params(files.get("plant_sim_node"), "plant_sim_node") + plant_params
-    if executor == "multi":
-        exe: Any = rclpy.executors.MultiThreadedExecutor(context=context)
-    else:
-        exe = rclpy.executors.SingleThreadedExecutor(context=context)
-    nodes: list[Any] = []
+    made: list[Any] = []
     try:
-        nodes.append(EmNode(context=context, parameter_overrides=em_params))
+        em = EmNode(parameter_overrides=em_params, **common)
+        made.append(em)
+        if em.trigger_configure() != TransitionCallbackReturn.SUCCESS:
+            raise NodeConfigError(em.config_error or "em_node: configure failed")
+        em.trigger_activate()
         logger = None
         if record:
             from hev_em.nodes.mcap_logger_node import McapLoggerNode
 
             logger = McapLoggerNode(
-                context=context,
                 parameter_overrides=file_params(files.get("mcap_logger_node"), "mcap_logger_node")
                 + [
                     Parameter("path", value=record),
                     Parameter("overwrite", value=True),
                     Parameter("vehicle", value=vehicle or str(default_vehicle_path())),
+                    sim,
                 ],
+                **common,
             )
-            nodes.append(logger)
-        plant = PlantSimNode(context=context, parameter_overrides=plant_params)
-        nodes.append(plant)
-        for node in nodes:
+            made.append(logger)
+        plant = PlantSimNode(parameter_overrides=plant_params, **common)
+        return VehicleGraph(namespace, em, plant, logger)
+    except BaseException:
+        for node in made:
+            node.destroy_node()
+        raise
+
+
+def finish_vehicle(exe: Any, graph: VehicleGraph) -> dict[str, Any]:
+    """After the plant's cycle: flush, hand control back (deactivate em_node, which reports
+    it on /diagnostics), let the logger take the last messages and close its bag; the
+    plant's summary."""
+    from rclpy.lifecycle import TransitionCallbackReturn
+
+    plant = graph.plant
+    plant.flush(1.0)
+    result = dict(plant.finished.result() or {})
+    if graph.em.lifecycle_state == "active":  # before the logger closes: its last status
+        ok = graph.em.trigger_deactivate() == TransitionCallbackReturn.SUCCESS
+        result["em_node"] = graph.em.lifecycle_state if ok else "deactivate failed"
+    if graph.logger is not None:
+        _drain(exe, graph.logger, len(plant.states))
+        graph.logger.close()
+        result["record"] = str(graph.logger.writer.path)
+    return result
+
+
+def run_closed_loop(
+    context: Any = None,
+    *,
+    executor: str = "single",
+    **vehicle_args: Any,
+) -> dict[str, Any]:
+    """Compose one vehicle's nodes (compose_vehicle's arguments) in `context`, initialised by
+    the caller, run one cycle, return the plant's summary. A bad parameter raises
+    NodeConfigError."""
+    import rclpy.executors
+
+    if executor == "multi":
+        exe: Any = rclpy.executors.MultiThreadedExecutor(context=context)
+    else:
+        exe = rclpy.executors.SingleThreadedExecutor(context=context)
+    graph: VehicleGraph | None = None
+    try:
+        graph = compose_vehicle(context, **vehicle_args)
+        for node in graph.nodes:
             exe.add_node(node)
-        exe.spin_until_future_complete(plant.finished)
-        plant.flush(1.0)
-        result = dict(plant.finished.result() or {})
-        if logger is not None:  # let it take the last messages, then finish the bag
-            _drain(exe, logger, len(plant.states))
-            logger.close()
-            result["record"] = str(logger.writer.path)
-        result["strategy"] = strategy
-        result["cycle"] = cycle
+        exe.spin_until_future_complete(graph.plant.finished)
+        result = finish_vehicle(exe, graph)
+        result["strategy"] = vehicle_args.get("strategy", "ecms-pi")
+        result["cycle"] = vehicle_args.get("cycle", "nedc")
         return result
     finally:
+        nodes = graph.nodes if graph is not None else []
         for node in nodes:
             exe.remove_node(node)
         exe.shutdown()
@@ -301,6 +386,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 rate_factor=opts.rate_factor,
                 record=opts.record,
                 executor=opts.executor,
+                namespace=opts.namespace,
+                use_sim_time=not opts.wall_time,
                 controller_vehicle=opts.controller_vehicle,
                 soe_bias=opts.soe_bias,
                 soe_noise_sigma=opts.soe_noise,

@@ -38,6 +38,7 @@ from hev_em.cli.mismatch import (
     add_mismatch_options,
 )
 from hev_em.cli.studies import add_study_commands
+from hev_em.nodes import lifecycle
 from hev_em.strategy.factory import STRATEGIES
 
 
@@ -318,6 +319,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("bag", metavar="BAG", help="an MCAP file or rosbag2 directory")
     p.add_argument("--vehicle", metavar="YAML", help="vehicle parameters of the run")
     add_study_commands(sub)
+    lifecycle.add_cli(sub)
     return parser
 
 

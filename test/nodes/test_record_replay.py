@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import pytest
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -26,17 +27,21 @@ def test_bringup_records_every_step_in_sim_time(
     assert (bag / "metadata.yaml").is_file()
     reader = BagReader(bag)
     counts = reader.counts()
-    assert counts[topics.DRIVE_DEMAND] == counts[topics.EM_COMMAND] == n
-    assert counts[topics.PLANT_STATE] == n
-    assert counts[topics.BATTERY] == n + 1  # and the state after the cycle
+    assert (
+        counts[topics.resolved(topics.DRIVE_DEMAND)]
+        == counts[topics.resolved(topics.EM_COMMAND)]
+        == n
+    )
+    assert counts[topics.resolved(topics.PLANT_STATE)] == n
+    assert counts[topics.resolved(topics.BATTERY)] == n + 1  # and the state after the cycle
     assert topics.DIAGNOSTICS in counts and topics.CLOCK in counts
-    states = [m for m in reader.messages([topics.PLANT_STATE])]
+    states = [m for m in reader.messages([topics.resolved(topics.PLANT_STATE)])]
     assert [m.msg.step for m in states] == list(range(n))
     assert states[-1].msg.fuel_total_g == result["fuel_total_g"]
     assert states[-1].msg.e_s_j == result["e_s_end_j"]
     # Log time = simulation time: the end of each step for PlantState.
     assert [m.log_time_ns for m in states] == [(k + 1) * 1_000_000_000 for k in range(n)]
-    assert "transient_local" in reader.qos_profiles(topics.PLANT_STATE)
+    assert "transient_local" in reader.qos_profiles(topics.resolved(topics.PLANT_STATE))
     # The plant's vehicle (bringup's default: the bundled P-HEV) travels with the bag.
     vehicle = reader.mcap_metadata()["hev_em.vehicle"]
     assert vehicle["name"] == "p_hev_midsize"
@@ -63,24 +68,43 @@ def test_logger_process_closes_the_bag_on_sigint(
     assert reader.message_count == 0
 
 
+@pytest.mark.parametrize(
+    ("recorded_in", "replayed_in"),
+    [("", ""), ("car1", "car3")],
+    ids=["root", "car1-bag-into-car3"],
+)
 def test_replayed_demand_stream_gives_the_recorded_commands(
-    rclpy_context: Any, executor: Any, spin_until: Any, short_cycle_csv: Path, tmp_path: Path
+    rclpy_context: Any,
+    executor: Any,
+    spin_until: Any,
+    short_cycle_csv: Path,
+    tmp_path: Path,
+    recorded_in: str,
+    replayed_in: str,
 ) -> None:
+    """A bag recorded in the root (channels /hev/...) or in a namespace (/car1/hev/...)
+    replays onto the relative names: into em_node in the player's own namespace."""
     from hev_em.nodes.em_node import EmNode
     from hev_em_sim.bag_player_node import BagPlayerNode
     from hev_em_sim.bringup import run_closed_loop
 
     bag = tmp_path / "source"
-    run_closed_loop(rclpy_context, cycle=str(short_cycle_csv), record=str(bag))
-    recorded = [m.msg for m in BagReader(bag).messages([topics.EM_COMMAND])]
+    run_closed_loop(
+        rclpy_context, cycle=str(short_cycle_csv), record=str(bag), namespace=recorded_in
+    )
+    source = f"/{recorded_in}" if recorded_in else "/"
+    channel = topics.resolved(topics.EM_COMMAND, source)
+    recorded = [m.msg for m in BagReader(bag).messages([channel])]
 
-    listener = Node("test_replay_listener", context=rclpy_context)
+    ns = {"namespace": replayed_in} if replayed_in else {}
+    listener = Node("test_replay_listener", context=rclpy_context, **ns)
     answers: list[EmCommand] = []
     listener.create_subscription(EmCommand, topics.EM_COMMAND, answers.append, topics.HEV_QOS)
-    em = EmNode(context=rclpy_context)
+    em = EmNode(context=rclpy_context, **ns)
     player = BagPlayerNode(
         context=rclpy_context,
         parameter_overrides=[Parameter("path", value=str(bag)), Parameter("rate", value=100.0)],
+        **ns,
     )
     for node in (listener, em, player):
         executor.add_node(node)
@@ -88,8 +112,11 @@ def test_replayed_demand_stream_gives_the_recorded_commands(
     assert player.finished.done()
     # Every demand, every StorageState (with the one after the cycle), every /clock.
     counts = BagReader(bag).counts()
-    assert player.published == sum(
-        counts[t] for t in (topics.DRIVE_DEMAND, topics.BATTERY, topics.CLOCK)
+    clock = f"/{recorded_in}/clock" if recorded_in else topics.CLOCK  # bringup's remap
+    assert (
+        player.published
+        == sum(counts[topics.resolved(t, source)] for t in (topics.DRIVE_DEMAND, topics.BATTERY))
+        + counts[clock]
     )
     assert spin_until(executor, lambda: len(answers) >= len(recorded), 10.0), len(answers)
     assert len(answers) == len(recorded)

@@ -53,7 +53,7 @@ class _Listener:
         executor.add_node(self.node)
 
     def _on_diag(self, msg: DiagnosticArray) -> None:
-        self.em_status += [s for s in msg.status if s.name.startswith("em_node")]
+        self.em_status += [s for s in msg.status if s.name == "/em_node"]
 
     def last_step(self) -> int:
         return max((s.step for s in self.states), default=-1)
@@ -68,7 +68,18 @@ def test_em_node_killed_and_restarted_mid_run(
 ) -> None:
     bag = tmp_path / "run.mcap"
     listener = _Listener(rclpy_context, executor)
-    logger = spawn("mcap_logger_node", "-p", f"path:={bag}")
+    # The logger process asks for the /hev history (the plant and em_node offer it): with the
+    # default volatile readers a loaded machine lost 0, 121 and 70 PlantStates of this run (three
+    # runs of three), with transient-local none (README, "Limits measured").
+    tl = [
+        a
+        for t in topics.CLOSED_LOOP
+        for a in (
+            "-p",
+            f"qos_overrides.{topics.resolved(t)}.subscription.durability:=transient_local",
+        )
+    ]
+    logger = spawn("mcap_logger_node", "-p", f"path:={bag}", *tl)
     em = spawn("em_node", "-p", "stale_timeout_s:=30.0")
     plant = spawn(
         "plant_sim_node",
@@ -103,9 +114,9 @@ def test_em_node_killed_and_restarted_mid_run(
 
     reader = BagReader(bag)
     assert not reader.truncated
-    states = [m.msg for m in reader.messages([topics.PLANT_STATE])]
+    states = [m.msg for m in reader.messages([topics.resolved(topics.PLANT_STATE)])]
     assert [s.step for s in states] == list(range(NEDC_STEPS)), "a step is missing in the log"
-    demands = [m.msg.step for m in reader.messages([topics.DRIVE_DEMAND])]
+    demands = [m.msg.step for m in reader.messages([topics.resolved(topics.DRIVE_DEMAND)])]
     assert demands == list(range(NEDC_STEPS))
     gap = [s.step for s in states if s.fallback_used]
     assert gap, "no step fell back while em_node was down"
@@ -121,7 +132,7 @@ def test_em_node_killed_and_restarted_mid_run(
     # The commands are in the log too, but for the restarted em_node's first ones: the
     # logger records a new writer only once it has discovered it, and transient-local
     # brings back just the last 100 (lockstep runs some 500 steps/s).
-    logged = {m.msg.step for m in reader.messages([topics.EM_COMMAND])}
+    logged = {m.msg.step for m in reader.messages([topics.resolved(topics.EM_COMMAND)])}
     assert {k for k in closed if k < gap[0]} <= logged
     after = [k for k in closed if k > gap[-1]]
     unlogged = [k for k in after if k not in logged]
@@ -152,7 +163,7 @@ def test_plant_killed_em_node_reports_stale_input(
 
     def stale() -> bool:
         return any(
-            s.level == DiagnosticStatus.WARN and "stale" in s.message
+            s.level == DiagnosticStatus.STALE and "stale" in s.message
             for s in listener.em_status[n_before:]
         )
 
