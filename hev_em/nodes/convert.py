@@ -91,8 +91,13 @@ def storage_to_msg(step: int, t_s: float, e_s_j: float, battery: Battery) -> Sto
 
 def e_s_from_msg(msg: StorageState, battery: Battery) -> float:
     """E_s [J] in the controller's model of `battery` (hev_em.strategy.soe_reading): the
-    message's float64 unchanged when the capacities agree."""
-    return controller_e_s_j(msg.e_s_j, msg.soe, msg.e_cap_j, battery.e_cap_j)
+    message's float64 unchanged when the capacities agree or the message gives none."""
+    return controller_e_s_j(msg.e_s_j, msg.soe, _e_cap_j(msg, battery), battery.e_cap_j)
+
+
+def _e_cap_j(msg: StorageState, battery: Battery) -> float:
+    """The capacity the message reports on; the model's if it gives none (0, a bare peer)."""
+    return msg.e_cap_j if msg.e_cap_j > 0.0 else battery.e_cap_j
 
 
 def storage_problem(msg: StorageState, battery: Battery) -> str:
@@ -102,8 +107,7 @@ def storage_problem(msg: StorageState, battery: Battery) -> str:
         return "non-finite e_s_j, soe or e_cap_j"
     if not 0.0 <= msg.soe <= 1.0:
         return f"soe {msg.soe!r} outside [0, 1]"
-    e_cap = msg.e_cap_j if msg.e_cap_j > 0.0 else battery.e_cap_j
-    if not 0.0 <= msg.e_s_j <= e_cap:
+    if not 0.0 <= msg.e_s_j <= _e_cap_j(msg, battery):
         return f"e_s_j {msg.e_s_j!r} outside [0, E_cap]"
     return ""
 

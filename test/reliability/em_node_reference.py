@@ -37,11 +37,12 @@ def demand_ok(msg: DriveDemand, n_gears: int) -> bool:
 
 
 def storage_ok(msg: StorageState, e_cap_j: float) -> bool:
+    """E_s within [0, the capacity the message reports] (the model's if it reports none)."""
+    cap = msg.e_cap_j if msg.e_cap_j > 0.0 else e_cap_j
     return (
-        math.isfinite(msg.e_s_j)
-        and math.isfinite(msg.soe)
+        all(math.isfinite(x) for x in (msg.e_s_j, msg.soe, msg.e_cap_j))
         and 0.0 <= msg.soe <= 1.0
-        and 0.0 <= msg.e_s_j / e_cap_j <= 1.0
+        and 0.0 <= msg.e_s_j <= cap
     )
 
 
