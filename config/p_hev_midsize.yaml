@@ -40,6 +40,20 @@ engine:
   alpha2_hf:     [3.30, 3.30, 3.30, 3.35, 3.40, 3.45, 3.50, 3.55, 3.60, 3.60, 3.60, 3.60]   # enrichment near full load
   p_m2_fraction: [0.80, 0.80, 0.80, 0.80, 0.80, 0.80, 0.80, 0.80, 0.80, 0.80, 0.80, 0.80]  # P_m2 near maximum power [paper]
   torque_max_nm: [120.0, 140.0, 165.0, 180.0, 188.0, 192.0, 193.0, 190.0, 185.0, 178.0, 168.0, 155.0]  # 97 kW at 6000 rpm, 193 N m peak
+  # Engine starts (docs/engine_starts.md); 0 turns each off. A warm restart costs about the
+  # fuel of 10 s of idling (Gaines, Rask, Keller, Argonne National Laboratory, "Which Is
+  # Greener: Idle, or Stop and Restart?", TRB 2013; US DOE Fact of the Week 1239): here
+  # 10 s x f_1 at idle (0.141 g/s above). An MG-cranked hybrid start needs less, so this is
+  # on the safe side.
+  start_fuel_g: 1.4
+  # Shortest run after a start: production stop-start and hybrid logic keep a started engine
+  # running a few seconds (oil pressure, catalyst, a driver's change of mind); FASTSim's
+  # min_fc_time_on rule does the same with 30-60 s in its vehicle files, a hysteresis for a
+  # rule-based controller rather than a physical limit, so we keep the physical few seconds.
+  min_on_s: 5.0
+  # Shortest stop before a restart: the crankshaft runs down to rest (about 1-2 s) before
+  # the starter or MG may crank it again.
+  min_off_s: 2.0
 
 motor_generator:
   eta_mm: 0.80            # [paper] motor mode

@@ -44,6 +44,20 @@ engine:
   alpha2_hf:     [3.36, 3.34, 3.29, 3.26, 3.25, 3.26, 3.28, 3.32, 3.38, 3.47, 3.58, 3.73]
   p_m2_fraction: [0.85, 0.85, 0.85, 0.85, 0.85, 0.85, 0.85, 0.85, 0.85, 0.85, 0.85, 0.85]
   torque_max_nm: [105.0, 115.0, 125.0, 132.0, 137.0, 140.0, 142.0, 143.0, 140.0, 136.0, 130.0, 120.0]
+  # Engine starts (docs/engine_starts.md); 0 turns each off. A warm restart costs about the
+  # fuel of 10 s of idling (Gaines, Rask, Keller, Argonne National Laboratory, "Which Is
+  # Greener: Idle, or Stop and Restart?", TRB 2013; US DOE Fact of the Week 1239): here
+  # 10 s x f_1 at idle (0.088 g/s above). An MG-cranked hybrid start needs less, so this is
+  # on the safe side.
+  start_fuel_g: 0.9
+  # Shortest run after a start: production stop-start and hybrid logic keep a started engine
+  # running a few seconds (oil pressure, catalyst, a driver's change of mind); FASTSim's
+  # min_fc_time_on rule does the same with 30-60 s in its vehicle files, a hysteresis for a
+  # rule-based controller rather than a physical limit, so we keep the physical few seconds.
+  min_on_s: 5.0
+  # Shortest stop before a restart: the crankshaft runs down to rest (about 1-2 s) before
+  # the starter or MG may crank it again.
+  min_off_s: 2.0
 
 engine_map:
   # 1.5 L naturally aspirated port-injected petrol engine, Willans-style

@@ -41,6 +41,20 @@ engine:
   alpha2_hf:     [2.40, 2.40, 2.40, 2.40, 2.40, 2.40, 2.55, 2.76, 2.98]
   p_m2_fraction: [0.85, 0.85, 0.85, 0.85, 0.85, 0.85, 0.85, 0.85, 0.85]
   torque_max_nm: [95.0, 100.0, 104.0, 107.0, 110.0, 113.0, 115.0, 114.0, 109.0]
+  # Engine starts (docs/engine_starts.md); 0 turns each off. A warm restart costs about the
+  # fuel of 10 s of idling (Gaines, Rask, Keller, Argonne National Laboratory, "Which Is
+  # Greener: Idle, or Stop and Restart?", TRB 2013; US DOE Fact of the Week 1239): here
+  # 10 s x f_1 at idle (0.076 g/s above). An MG-cranked hybrid start needs less, so this is
+  # on the safe side.
+  start_fuel_g: 0.8
+  # Shortest run after a start: production stop-start and hybrid logic keep a started engine
+  # running a few seconds (oil pressure, catalyst, a driver's change of mind); FASTSim's
+  # min_fc_time_on rule does the same with 30-60 s in its vehicle files, a hysteresis for a
+  # rule-based controller rather than a physical limit, so we keep the physical few seconds.
+  min_on_s: 5.0
+  # Shortest stop before a restart: the crankshaft runs down to rest (about 1-2 s) before
+  # the starter or MG may crank it again.
+  min_off_s: 2.0
 
 engine_map:
   # [NHW20] 1.5 L 1NZ-FXE Atkinson-cycle engine: 57 kW at 5000 rpm (its limit

@@ -20,6 +20,7 @@ from hev_em.dp.backward import Backward
 from hev_em.dp.grid import floor_snapped
 from hev_em.dp.stages import Stage
 from hev_em.model.demand import Demand
+from hev_em.model.engine_state import EngineState
 from hev_em.model.topology import Topology
 from hev_em.strategy.controller import Command
 from hev_em.strategy.ecms import EcmsLaw
@@ -77,7 +78,7 @@ class DpPolicy:
         p = np.minimum(np.maximum((self.bw.grid.energy_j(k + 1, j) - e_s_j) / dt, lo), hi)
         return a, b, p
 
-    def step(self, d: Demand, e_s_j: float) -> Command:
+    def step(self, d: Demand, e_s_j: float, engine: EngineState | None = None) -> Command:
         """Best decision at the true E_s: exact stage fuel + V_{k+1} (rounded-down landing)."""
         k = d.step
         st = self.stages[k]

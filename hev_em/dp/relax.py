@@ -25,7 +25,8 @@ from typing import Any
 import numpy as np
 
 from hev_em.dp import result
-from hev_em.dp.backward import DpInfeasibleError, solve_backward, stage_moves
+from hev_em.dp.backward import DpInfeasibleError, stage_moves
+from hev_em.dp.engine_dp import solve_with_policy
 from hev_em.dp.forward import DpPolicy
 from hev_em.dp.grid import Grid, make_grid
 from hev_em.dp.result import DpResult, Store, Terminal
@@ -155,7 +156,7 @@ def solve_relaxed(
         i0 = round(grid.position(0, e0))
         n = len(stages)
         size = (n + 1) * grid.n_nodes
-        dtype = result.value_dtype(store, size)
+        dtype = lambda values: result.value_dtype(store, values)  # noqa: E731
         try:
             candidates = _terminal_candidates(stages, grid, i0, terminal == "at_least")
         except DpInfeasibleError as exc:  # the window cannot be kept: widen it
@@ -171,9 +172,10 @@ def solve_relaxed(
             show = result.show_progress(size, progress)
             try:
                 with result.progress_bar(2 * n, show, f"DP {demand.cycle_name}") as tick:
-                    bw = solve_backward(stages, g, i0, terminal == "at_least", dtype, tick)
+                    bw, policy = solve_with_policy(
+                        m, stages, g, i0, terminal == "at_least", dtype, modes, tick, True
+                    )
                     t_back = time.perf_counter()
-                    policy = DpPolicy(m, stages, bw, modes, tick, serve_beyond=True)
                     run = simulate(m, demand, policy, soe0=e0 / bat.e_cap_j)
             except DpInfeasibleError as exc:
                 last_error = str(exc)

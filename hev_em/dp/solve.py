@@ -10,8 +10,12 @@ the true model.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
-from hev_em.dp.backward import DpInfeasibleError, solve_backward
+import numpy as np
+
+from hev_em.dp.backward import DpInfeasibleError
+from hev_em.dp.engine_dp import solve_with_policy
 from hev_em.dp.forward import DpPolicy
 from hev_em.dp.grid import make_grid
 from hev_em.dp.relax import solve_relaxed
@@ -84,16 +88,21 @@ def solve_dp(
     i0 = round(grid.position(0, e0))
     n = len(stages)
     size = (n + 1) * grid.n_nodes
-    dtype = value_dtype(store, size)
     show = show_progress(size, progress)
     with progress_bar(2 * n, show, f"DP {demand.cycle_name}") as tick:
-        bw = solve_backward(stages, grid, i0, terminal == "at_least", dtype, tick)
+        bw, policy = solve_with_policy(
+            model, stages, grid, i0, terminal == "at_least", _dtype(store), modes, tick
+        )
         t_back = time.perf_counter()
-        policy = DpPolicy(model, stages, bw, modes, tick)
         run = _forward_run(model, demand, policy, e0)
     t_end = time.perf_counter()
     wall = wall_parts(t_start, t_stages, t_back, t_end)
     return DpResult(run, bw.value_g, grid, soe_res, terminal, wall, bw if keep_backward else None)
+
+
+def _dtype(store: Store) -> Callable[[int], type[np.floating]]:
+    """The value function's float type for a number of values (result.value_dtype)."""
+    return lambda size: value_dtype(store, size)
 
 
 def _forward_run(model: Topology, demand: DemandSeries, policy: DpPolicy, e0: float) -> Run:

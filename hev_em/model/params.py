@@ -74,6 +74,11 @@ class EngineParams(_Strict):
     alpha2_hf: list[float]  # alpha_2 * h_f, slope above P_m2 (enrichment)
     p_m2_fraction: list[float]  # P_m2 as a fraction of P_max(omega)
     torque_max_nm: list[float]  # full-load torque curve
+    # Engine starts (docs/engine_starts.md): fuel of one start, g, and the shortest run and
+    # stop the engine keeps, s. 0 turns each off (the paper's idealisation).
+    start_fuel_g: float = Field(default=0.0, ge=0.0, lt=100.0, allow_inf_nan=False)
+    min_on_s: float = Field(default=0.0, ge=0.0, lt=3600.0, allow_inf_nan=False)
+    min_off_s: float = Field(default=0.0, ge=0.0, lt=3600.0, allow_inf_nan=False)
 
     @model_validator(mode="after")
     def _check(self) -> EngineParams:
@@ -181,6 +186,10 @@ class StrategyParams(_Strict):
     api_horizon_s: float = Field(default=1800.0, gt=0.0, lt=1e6)  # (A7) T_h, forgetting time
     api_prior_s: float = Field(default=120.0, gt=0.0, lt=1e6)  # (A7) T_0, weight of lambda0
     api_guard: float = Field(default=0.05, ge=0.0, lt=0.5)  # (A3) reference kept this far inside
+    # Engine starts in the law (docs/engine_starts.md (S4)-(S5)): a switch is taken as kept
+    # for start_horizon_s (T_a), and start_share (a) of a start is charged to the start.
+    start_horizon_s: float = Field(default=10.0, gt=0.0, lt=1e4)
+    start_share: float = Field(default=0.5, ge=0.0, le=1.0)
 
     @model_validator(mode="after")
     def _check(self) -> StrategyParams:

@@ -3,6 +3,12 @@
 A command that is missing, non-finite or infeasible gets the safe fallback
 (engine on, battery idle); one slightly outside its bounds is clamped. Both
 are reported, so the record says what really happened.
+
+The plant owns the engine's state (hev_em.model.engine_state): it charges the start fuel
+and keeps the minimum run and stop times. A command (or the fallback) that would switch
+the engine inside a minimum time is held to the engine's present state, counted and
+flagged (engine_held); only when the held state cannot serve the step does the switch go
+through, and that is counted as a broken minimum time (docs/engine_starts.md).
 """
 
 from __future__ import annotations
@@ -11,6 +17,7 @@ import math
 from dataclasses import dataclass
 
 from hev_em.model.demand import Demand
+from hev_em.model.engine_state import EngineState, StartRules
 from hev_em.model.topology import Actuators, PowerFlow, Topology
 from hev_em.strategy.modes import Mode, classify
 
@@ -31,6 +38,8 @@ class PlantStep:
     fallback: bool
     reason: str  # why the fallback or the clamp, '' if neither
     shortfall_w: float = 0.0  # drive-train power of P_d not delivered (docs/shortfall.md)
+    engine_held: bool = False  # the engine was held in its state for a minimum time
+    engine_starts: int = 0  # starts so far, this step's included
 
 
 class Plant:
@@ -44,6 +53,11 @@ class Plant:
         self.fuel_total_g = 0.0
         self.distance_m = 0.0
         self.t_s = 0.0
+        self.rules = StartRules.of(model.vehicle.engine)
+        self.engine: EngineState = self.rules.initial()  # at the start of the next step
+        self.engine_starts = 0
+        self.held_steps = 0  # commands held to keep a minimum time
+        self.broken_steps = 0  # minimum times broken because the held state was infeasible
 
     @property
     def soe(self) -> float:
@@ -62,13 +76,24 @@ class Plant:
         reason = ""
         fallback = False
         clamped = False
+        held = False
         applied = None
         if engine_on is None or p_em_w is None:
             reason, fallback = "no command", True
         elif not all(math.isfinite(x) for x in (p_em_w, p_em1_w, p_em2_w)):
             reason, fallback = "non-finite MG power", True
         else:
-            applied = m.apply(d, self.e_s_j, engine_on, Actuators(p_em_w, p_em1_w, p_em2_w))
+            act = Actuators(p_em_w, p_em1_w, p_em2_w)
+            if not self.rules.allowed(self.engine, engine_on):
+                applied = m.apply(d, self.e_s_j, self.engine.on, act)
+                if applied is not None:
+                    held, engine_on = True, self.engine.on
+                    reason = _held_reason(self.engine.on)
+                else:
+                    self.broken_steps += 1
+                    reason = "minimum time broken: the held engine state cannot serve the step"
+            if applied is None:
+                applied = m.apply(d, self.e_s_j, engine_on, act)
             if applied is None:
                 state = "on" if engine_on else "off"
                 reason, fallback = f"engine-{state} command infeasible", True
@@ -76,11 +101,26 @@ class Plant:
             act, clamped = m.safe_actuators(d, self.e_s_j)
             engine_on = True
             flow = m.flow_of(d, True, act)
+            if not self.rules.allowed(self.engine, True):  # a stopped engine inside min_off_s
+                off = m.apply(d, self.e_s_j, False, Actuators(0.0))
+                if off is not None:
+                    flow, clamped, _ = off
+                    engine_on, held = False, True
+                    reason += "; " + _held_reason(False)
+                else:
+                    self.broken_steps += 1
         else:
             flow, clamped, clamp_reason = applied
             reason = reason or clamp_reason
+        start_fuel_g = self.rules.start_fuel_of(self.engine, bool(engine_on))
+        if not self.engine.on and engine_on:
+            self.engine_starts += 1
+        self.held_steps += held
+        self.engine = self.rules.advance(self.engine, bool(engine_on), d.dt_s)
         self.e_s_j += flow.p_s_w * d.dt_s  # eq. (25)
         self.fuel_total_g += flow.fuel_rate_gps * d.dt_s
+        if start_fuel_g:
+            self.fuel_total_g += start_fuel_g
         self.distance_m += d.speed_mps * d.dt_s
         self.t_s = d.t_s + d.dt_s
         mode = (
@@ -101,4 +141,10 @@ class Plant:
             fallback,
             reason,
             m.shortfall_w(d, flow),
+            held,
+            self.engine_starts,
         )
+
+
+def _held_reason(on: bool) -> str:
+    return "engine held on: minimum on-time" if on else "engine held off: minimum off-time"

@@ -117,6 +117,30 @@ class Run:
             "shortfall_max_speed_mps": float(np.max(v)) if v is not None and v.size else 0.0,
         }
 
+    def engine_periods(self) -> dict[str, Any]:
+        """Engine starts (off -> on, the engine off before step 0) and the shortest whole on-
+        and off-period, s (one that begins and ends inside the run; None if there is none),
+        and the steps the plant held the engine for a minimum time (docs/engine_starts.md)."""
+        on = self.signals["engine_on"] > 0.5
+        dt = self.dt_s()
+        held = self.signals.get("engine_held")
+        out: dict[str, Any] = {
+            "engine_starts": int(np.count_nonzero(on & ~np.concatenate([[False], on[:-1]]))),
+            "engine_on_min_s": None,
+            "engine_off_min_s": None,
+            "engine_held_steps": 0 if held is None else int(np.count_nonzero(held)),
+        }
+        edges = np.flatnonzero(on[1:] != on[:-1]) + 1  # first step of each new period
+        if on.size and on[0]:  # the first run begins with a start at step 0
+            edges = np.concatenate([[0], edges])
+        t0 = np.concatenate([[0.0], np.cumsum(dt)])  # start time of each step
+        for a, b in zip(edges[:-1], edges[1:], strict=True):
+            key = "engine_on_min_s" if on[a] else "engine_off_min_s"
+            length = float(t0[b] - t0[a])
+            if out[key] is None or length < out[key]:
+                out[key] = length
+        return out
+
     def summary(self) -> dict[str, Any]:
         """result.json: the figures of the run."""
         dt = self.dt_s()
@@ -141,6 +165,7 @@ class Run:
             "engine_on_s": float(np.sum(self.signals["engine_on"] * dt)),
             "clamped_steps": int(np.sum(self.signals["clamped"])),
             "fallback_steps": int(np.sum(self.signals["fallback"])),
+            **self.engine_periods(),
             **self.shortfall(),
         }
         out.update(self.extra)

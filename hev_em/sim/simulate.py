@@ -28,11 +28,13 @@ def simulate(
     strategy.reset()
     rows = []
     short = []
+    held = []
     for d in demand.steps():
-        cmd = strategy.step(d, plant.e_s_j)
+        cmd = strategy.step(d, plant.e_s_j, plant.engine)
         s = plant.step(d, cmd.engine_on, cmd.p_em_w, cmd.p_em1_w, cmd.p_em2_w)
         f = s.flow
         short.append(s.shortfall_w)
+        held.append(s.engine_held)
         rows.append(
             (
                 d.step,
@@ -64,6 +66,7 @@ def simulate(
     signals = {c: table[:, i].copy() for i, c in enumerate(COLUMNS)}
     v = model.vehicle
     signals["p_short_w"] = np.array(short, dtype=np.float64)
+    signals["engine_held"] = np.array(held, dtype=np.float64)
     signals["v_short_mps"] = speed_deficit_mps(
         signals["p_short_w"],
         signals["v_mps"],

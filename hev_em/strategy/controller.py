@@ -10,11 +10,13 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from hev_em.model.demand import Demand
+from hev_em.model.engine_state import EngineState
 from hev_em.model.topology import Topology
 from hev_em.strategy.ecms import Decision, EcmsLaw
 from hev_em.strategy.horizon import HorizonLambda
 from hev_em.strategy.lambda_control import AdaptivePiLambda, ConstantLambda, PiLambda
 from hev_em.strategy.modes import Mode, ModeSet
+from hev_em.strategy.starts import StartAwareLaw
 
 
 @dataclass(frozen=True, slots=True)
@@ -33,11 +35,12 @@ class Command:
 
 
 class Strategy(Protocol):
-    """Anything that turns a demand and the stored energy into a command."""
+    """Anything that turns a demand, the stored energy and the engine's real state (None:
+    unknown, the paper's free starts) into a command."""
 
     name: str
 
-    def step(self, d: Demand, e_s_j: float) -> Command: ...
+    def step(self, d: Demand, e_s_j: float, engine: EngineState | None = None) -> Command: ...
 
     def reset(self) -> None: ...
 
@@ -50,7 +53,7 @@ class BaselineStrategy:
     def __init__(self, plant: Topology) -> None:
         self.plant = plant
 
-    def step(self, d: Demand, e_s_j: float) -> Command:
+    def step(self, d: Demand, e_s_j: float, engine: EngineState | None = None) -> Command:
         act = self.plant.actuators(d, True, 0.0)  # P_s = 0: P_b = 0, the MG feeds P_L
         return Command(
             d.step, True, act.p_em_w, 0.0, 0.0, Mode.BL, float("nan"), act.p_em1_w, act.p_em2_w
@@ -71,12 +74,13 @@ class EcmsStrategy:
     ) -> None:
         self.plant = plant
         self.law = EcmsLaw(plant, modes)
+        self.starts = _start_law(self.law)
         self.lam = lam
         self.name = "ecms-pi" if isinstance(lam, PiLambda) else "ecms"
 
-    def step(self, d: Demand, e_s_j: float) -> Command:
+    def step(self, d: Demand, e_s_j: float, engine: EngineState | None = None) -> Command:
         lam = self.lam.update(self.plant.battery.soe(e_s_j), d.dt_s, d.speed_mps)
-        dec: Decision = self.law.decide(d, e_s_j, lam)
+        dec: Decision = self.starts.decide(d, e_s_j, lam, engine)
         a1, a2 = (dec.actuators.p_em1_w, dec.actuators.p_em2_w) if dec.actuators else (0.0, 0.0)
         return Command(
             d.step, dec.engine_on, dec.p_em_w, dec.p_s_w, lam, dec.mode, dec.cost_gps, a1, a2
@@ -101,14 +105,15 @@ class AdaptiveEcmsStrategy:
     ) -> None:
         self.plant = plant
         self.law = EcmsLaw(plant, modes)
+        self.starts = _start_law(self.law)
         self.lam = loop
         self.horizon = horizon
         horizon.law = self.law  # the estimate sees the same mode set as the law
 
-    def step(self, d: Demand, e_s_j: float) -> Command:
+    def step(self, d: Demand, e_s_j: float, engine: EngineState | None = None) -> Command:
         soe = self.plant.battery.soe(e_s_j)
         lam = self.lam.update(soe, d.dt_s, d.speed_mps, d.grade, self.horizon.estimate_gpj())
-        dec: Decision = self.law.decide(d, e_s_j, lam)
+        dec: Decision = self.starts.decide(d, e_s_j, lam, engine)
         self.horizon.observe(d, e_s_j)
         a1, a2 = (dec.actuators.p_em1_w, dec.actuators.p_em2_w) if dec.actuators else (0.0, 0.0)
         return Command(
@@ -118,6 +123,12 @@ class AdaptiveEcmsStrategy:
     def reset(self) -> None:
         self.lam.reset()
         self.horizon.reset()
+
+
+def _start_law(law: EcmsLaw) -> StartAwareLaw:
+    """(S4)-(S6) around the law, with the settings of the vehicle's strategy section."""
+    st = law.plant.vehicle.strategy
+    return StartAwareLaw(law, st.start_horizon_s, st.start_share)
 
 
 def adaptive_strategy_from_config(

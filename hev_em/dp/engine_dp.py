@@ -1,0 +1,300 @@
+"""The DP with engine starts: the engine state and its timer as DP states.
+
+docs/engine_starts.md, eq. (S7)-(S9). Beside E_s the state holds whether the engine runs
+and for how many steps c it has been in that state, counted up to C (C steps last at least
+the minimum time on every step of the cycle: C = ceil(min_s / min dt), at least 1). From
+(on, c) the engine stays on to (on, min(c + 1, C_on)) at the stage's engine-on fuel, or stops
+to (off, 1) if the c steps lasted min_on_s; from (off, c) it stays off to (off, min(c + 1,
+C_off)), or starts to (on, 1) at the engine-on fuel plus start_fuel_g if the c steps lasted
+min_off_s. The engine is off, free to start, before step 0; any engine state may end the
+cycle. Each transition uses the stage's own moves (hev_em.dp.backward), split by engine
+state, on the same grid, so the discretised problem is the one hev_em.dp.reference
+enumerates with the same states (test/dp/test_dp_starts.py); with free starts the plain
+DP of hev_em.dp.backward is used, unchanged.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from hev_em.dp.backward import (
+    INF,
+    Backward,
+    DpInfeasibleError,
+    Moves,
+    _stage_values,
+    reachable_ranges,
+    solve_backward,
+    stage_moves,
+)
+from hev_em.dp.forward import DpPolicy, _costate_gpj, _pick
+from hev_em.dp.grid import Grid
+from hev_em.dp.stages import Stage
+from hev_em.model.demand import Demand
+from hev_em.model.engine_state import TIME_TOL_S, EngineState, StartRules
+from hev_em.model.topology import Topology
+from hev_em.strategy.controller import Command
+from hev_em.strategy.modes import ModeSet, classify
+
+FloatArray = npt.NDArray[np.float64]
+
+
+def _count(min_s: float, dt_min_s: float) -> int:
+    return max(1, math.ceil(min_s / dt_min_s - 1e-9)) if min_s > 0.0 else 1
+
+
+@dataclass(frozen=True)
+class EngineLayout:
+    """The engine states (on, c) c = 1..c_on and (off, c) c = 1..c_off, and their rules."""
+
+    rules: StartRules
+    c_on: int
+    c_off: int
+    t_s: FloatArray  # start time of each stage boundary, t_s[0] = 0
+
+    @classmethod
+    def of(cls, rules: StartRules, stages: Sequence[Stage]) -> EngineLayout:
+        dt = np.array([st.dt_s for st in stages], dtype=np.float64)
+        dt_min = float(dt.min()) if dt.size else 1.0
+        t = np.concatenate([[0.0], np.cumsum(dt)])
+        return cls(rules, _count(rules.min_on_s, dt_min), _count(rules.min_off_s, dt_min), t)
+
+    @property
+    def n_states(self) -> int:
+        return self.c_on + self.c_off
+
+    def on(self, c: int) -> int:
+        return c - 1
+
+    def off(self, c: int) -> int:
+        return self.c_on + c - 1
+
+    @property
+    def initial(self) -> int:
+        """Off, and free to start."""
+        return self.off(self.c_off)
+
+    def decode(self, s: int) -> tuple[bool, int]:
+        return (True, s + 1) if s < self.c_on else (False, s - self.c_on + 1)
+
+    def lasted(self, k: int, c: int, cap: int, min_s: float) -> bool:
+        """Did c steps in state, up to boundary k, last min_s (c = cap: always)?"""
+        return c >= cap or float(self.t_s[k] - self.t_s[k - c]) >= min_s - TIME_TOL_S
+
+    def may_stop(self, k: int, c: int) -> bool:
+        return self.lasted(k, c, self.c_on, self.rules.min_on_s)
+
+    def may_start(self, k: int, c: int) -> bool:
+        return self.lasted(k, c, self.c_off, self.rules.min_off_s)
+
+    def state_of(self, k: int, engine: EngineState) -> int:
+        """The DP state of the plant's engine at boundary k."""
+        cap = self.c_on if engine.on else self.c_off
+        if not engine.on and engine.for_s > float(self.t_s[k]) + 1e-6:
+            return self.initial  # off since before the start
+        d = self.t_s[k] - self.t_s[max(0, k - cap) : k][::-1]  # d[c-1]: c steps back
+        c = int(np.count_nonzero(d <= engine.for_s + 1e-6))
+        c = min(max(c, 1), cap)
+        return self.on(c) if engine.on else self.off(c)
+
+
+@dataclass
+class EngineBackward:
+    """V_k(s, i) of every boundary k, engine state s and node i: rows[k, s, i] + base[k]."""
+
+    rows: npt.NDArray[np.floating]
+    base_g: FloatArray
+    moves: list[Moves]
+    grid: Grid
+    i0: int
+    layout: EngineLayout
+
+    @property
+    def value_g(self) -> float:
+        s0 = self.layout.initial
+        return float(self.rows[0, s0, self.i0]) + float(self.base_g[0])
+
+
+def _split(mv: Moves) -> tuple[Moves | None, Moves | None]:
+    on = Moves(mv.pieces, mv.floor_move, None) if (mv.pieces or mv.floor_move) else None
+    off = Moves((), None, mv.off_window) if mv.off_window is not None else None
+    return on, off
+
+
+def solve_backward_engine(
+    stages: Sequence[Stage],
+    grid: Grid,
+    i0: int,
+    rules: StartRules,
+    at_least: bool = False,
+    store_dtype: type[np.floating] = np.float64,
+    progress: Callable[[int], None] | None = None,
+) -> EngineBackward:
+    """Fill V_N .. V_0 over (engine state, node); V_N = 0 at E_ref (or >= E_ref) in every
+    engine state, inf elsewhere (module doc)."""
+    lay = EngineLayout.of(rules, stages)
+    n, m_nodes, n_s = len(stages), grid.n_nodes, lay.n_states
+    if not 0 <= i0 < grid.n_valid(0):
+        raise DpInfeasibleError("the initial SOE is not a node inside the SOE window")
+    i_ref, top = grid.i_ref, grid.n_valid(n)
+    if not 0 <= i_ref < top:
+        raise DpInfeasibleError("SOE_ref lies outside the SOE window")
+    moves = [
+        stage_moves(st, float(grid.offset[k + 1] - grid.offset[k]), grid.de_j)
+        for k, st in enumerate(stages)
+    ]
+    reach = reachable_ranges(moves, m_nodes, i0)
+    span = max((max(-r[0], r[1]) for mv in moves if (r := mv.m_range) is not None), default=0)
+    pad = span + 1
+    rows = np.empty((n + 1, n_s, m_nodes), dtype=store_dtype)
+    base = np.zeros(n + 1)
+    vpad = np.full((n_s, m_nodes + 2 * pad), INF)
+    ramp = np.arange(m_nodes + 2 * pad, dtype=np.float64)
+    b_lo, b_hi = (i_ref, top - 1) if at_least else (i_ref, i_ref)
+    vpad[:, pad + b_lo : pad + b_hi + 1] = 0.0
+    rows[n] = vpad[:, pad : pad + m_nodes]
+    start_g = rules.start_fuel_g
+    for k in range(n - 1, -1, -1):
+        mv = moves[k]
+        r = mv.m_range
+        assert r is not None
+        lo = max(reach[k][0], b_lo - r[1])
+        hi = min(reach[k][1], b_hi - r[0], grid.n_valid(k) - 1)
+        if lo > hi:
+            raise DpInfeasibleError(
+                f"step {k}: no state reachable from SOE0 can still reach the end constraint"
+            )
+        on_mv, off_mv = _split(mv)
+        inf = np.full(hi - lo + 1, INF)
+
+        def w_on(c: int, on_mv: Moves | None = on_mv, inf: FloatArray = inf) -> FloatArray:
+            if on_mv is None:
+                return inf
+            return _stage_values(vpad[lay.on(c)], pad, lo, hi, on_mv, ramp)
+
+        def w_off(c: int, off_mv: Moves | None = off_mv, inf: FloatArray = inf) -> FloatArray:
+            if off_mv is None:
+                return inf
+            return _stage_values(vpad[lay.off(c)], pad, lo, hi, off_mv, ramp)
+
+        on_vals = {c: w_on(c) for c in range(1, lay.c_on + 1)}
+        off_vals = {c: w_off(c) for c in range(1, lay.c_off + 1)}
+        started = on_vals[1] + start_g
+        vk = np.empty((n_s, hi - lo + 1))
+        for c in range(1, lay.c_on + 1):
+            v = on_vals[min(c + 1, lay.c_on)]
+            vk[lay.on(c)] = np.minimum(v, off_vals[1]) if lay.may_stop(k, c) else v
+        for c in range(1, lay.c_off + 1):
+            v = off_vals[min(c + 1, lay.c_off)]
+            free = lay.may_start(k, c) or stages[k].forced
+            vk[lay.off(c)] = np.minimum(v, started) if free else v
+        b_lo, b_hi = lo, hi
+        vpad[:, pad : pad + lo] = INF
+        vpad[:, pad + lo : pad + hi + 1] = vk
+        vpad[:, pad + hi + 1 : pad + m_nodes] = INF
+        row = rows[k]
+        row[:, :lo] = INF
+        row[:, hi + 1 :] = INF
+        if store_dtype is not np.float64:
+            vmin = float(np.min(vk))
+            if math.isfinite(vmin):
+                base[k] = vmin
+                vk = vk - vmin
+        row[:, lo : hi + 1] = vk
+        if progress is not None:
+            progress(k)
+    if not math.isfinite(float(rows[0, lay.initial, i0])):
+        raise DpInfeasibleError("the end constraint cannot be reached from SOE0")
+    return EngineBackward(rows, base, moves, grid, i0, lay)
+
+
+class EngineDpPolicy(DpPolicy):
+    """The forward pass over (engine state, E_s): the plant's engine state picks the DP
+    state, and each branch lands in the engine state it leads to (module doc)."""
+
+    def __init__(
+        self,
+        model: Topology,
+        stages: Sequence[Stage],
+        backward: EngineBackward,
+        modes: ModeSet | None = None,
+        on_step: Callable[[int], None] | None = None,
+        serve_beyond: bool = False,
+    ) -> None:
+        super().__init__(model, stages, backward, modes, on_step, serve_beyond)  # type: ignore[arg-type]
+        self.ebw = backward
+        self.layout = backward.layout
+
+    def step(self, d: Demand, e_s_j: float, engine: EngineState | None = None) -> Command:
+        k = d.step
+        st = self.stages[k]
+        if st.forced:
+            return self._served_as_plant(d, e_s_j)
+        lay = self.layout
+        s = lay.initial if engine is None else lay.state_of(k, engine)
+        is_on, c = lay.decode(s)
+        dt = st.dt_s
+        rows_k1, base = self.ebw.rows[k + 1], float(self.ebw.base_g[k + 1])
+        on_to = lay.on(min(c + 1, lay.c_on)) if is_on else lay.on(1)
+        on_ok = is_on or lay.may_start(k, c)
+        off_to = lay.off(1) if is_on else lay.off(min(c + 1, lay.c_off))
+        off_ok = (not is_on) or lay.may_stop(k, c)
+        start_g = 0.0 if is_on else lay.rules.start_fuel_g
+        best = None
+        interval = (
+            self.law.engine_on_interval_w(d, e_s_j) if on_ok and st.on_p_s_w is not None else None
+        )
+        if interval is not None and (cand := self._landings(k, e_s_j, dt, interval)) is not None:
+            a, b, p = cand
+            v_next = rows_k1[on_to, a : b + 1].astype(np.float64) + base
+            best = _pick(st.on_fuel_at(p) * dt + start_g + v_next, p, True, a, best)
+        off = self._engine_off_interval(d, e_s_j) if off_ok and st.off_p_s_w is not None else None
+        if off is not None and (cand := self._landings(k, e_s_j, dt, off)) is not None:
+            a, b, p = cand
+            best = _pick(rows_k1[off_to, a : b + 1].astype(np.float64) + base, p, False, a, best)
+        if (best is None or not math.isfinite(best[0])) and self.serve_beyond:
+            self.left_region.append(k)
+            return self._served_as_plant(d, e_s_j)
+        if best is None or not math.isfinite(best[0]):
+            raise RuntimeError(
+                f"DP forward pass: no feasible decision at step {k} from E_s = {e_s_j:.3f} J "
+                "and the engine state (the true state left the region the backward pass solved)"
+            )
+        _, _, engine_on, p_s, node = best
+        if self.on_step is not None:
+            self.on_step(k)
+        fuel = float(st.on_fuel_at(np.array([p_s]))[0]) if engine_on else 0.0
+        act = self.model.actuators(d, engine_on, p_s)
+        target = on_to if engine_on else off_to
+        lam = _costate_gpj(rows_k1[target], node, self.bw.grid.de_j)
+        mode = classify(engine_on, d.p_d_w, p_s, fuel)
+        return Command(k, engine_on, act.p_em_w, p_s, lam, mode, fuel, act.p_em1_w, act.p_em2_w)
+
+
+def solve_with_policy(
+    model: Topology,
+    stages: Sequence[Stage],
+    grid: Grid,
+    i0: int,
+    at_least: bool,
+    store: Callable[[int], type[np.floating]],
+    modes: ModeSet | None,
+    tick: Callable[[int], None] | None,
+    serve_beyond: bool = False,
+) -> tuple[Backward | EngineBackward, DpPolicy]:
+    """The backward pass and its forward policy for the model's engine: the plain DP when
+    starts are free (the paper's case, unchanged), the engine-state DP otherwise.
+    `store(n_values)` gives the value function's float type for that many values."""
+    rules = StartRules.of(model.vehicle.engine)
+    size = (len(stages) + 1) * grid.n_nodes
+    if rules.free:
+        bw = solve_backward(stages, grid, i0, at_least, store(size), tick)
+        return bw, DpPolicy(model, stages, bw, modes, tick, serve_beyond)
+    n_s = EngineLayout.of(rules, stages).n_states
+    ebw = solve_backward_engine(stages, grid, i0, rules, at_least, store(size * n_s), tick)
+    return ebw, EngineDpPolicy(model, stages, ebw, modes, tick, serve_beyond)
