@@ -91,14 +91,16 @@ test: setup
 	echo "make test: lint, typecheck and pytest passed"
 
 # The main job: the ROS graph (plant_sim_node, em_node, mcap_logger_node) in one process on
-# NEDC with the default P-HEV, recorded to MCAP; then the comparison with DP from the
+# NEDC with the default P-HEV as the paper idealises it (free engine starts,
+# hev_em/model/paper.py), recorded to MCAP; then the comparison with DP from the
 # recording alone, the Fig.-5 plot, and the Table-III study.
 DEMO_DIR ?= $(ROOT)/out/demo
 demo: setup
 	@rm -rf "$(DEMO_DIR)" && mkdir -p "$(DEMO_DIR)"
 	cd "$(ROOT)" && source "$(ROOT)/env.sh" \
-	  && bringup --cycle nedc --strategy ecms-pi --record "$(DEMO_DIR)/nedc_closed_loop.mcap" \
-	     --json > "$(DEMO_DIR)/bringup.json" \
+	  && python -m hev_em.model.paper config/p_hev_midsize.yaml "$(DEMO_DIR)/p_hev_paper.yaml" \
+	  && bringup --cycle nedc --strategy ecms-pi --vehicle "$(DEMO_DIR)/p_hev_paper.yaml" \
+	     --record "$(DEMO_DIR)/nedc_closed_loop.mcap" --json > "$(DEMO_DIR)/bringup.json" \
 	  && echo "== closed loop on NEDC recorded to $(DEMO_DIR)/nedc_closed_loop.mcap" \
 	  && hev-em compare "$(DEMO_DIR)/nedc_closed_loop.mcap" --out "$(DEMO_DIR)" \
 	  && echo "== Table III (offline, same model)" \

@@ -185,7 +185,11 @@ def cmd_table3(args: argparse.Namespace) -> int:
     from hev_em.analysis.plots import plot_run
     from hev_em.analysis.scenarios import SimRow, table3_markdown, table3_rows
 
+    from hev_em.model.factory import make_topology
+    from hev_em.model.paper import paper_vehicle
+
     model, demand = _model_and_demand(args)
+    model = make_topology(paper_vehicle(model.vehicle))  # the paper's free engine starts
     rows = table3_rows(model, demand)
     if not args.no_dp:
         dp_run = _dp_run(model, demand, args.dp_resolution)

@@ -219,7 +219,9 @@ class PlantSimNode(Node):
         self._k, self._awaiting, self._pending = k, True, None
         self._clock_pub.publish(ClockMsg(clock=convert.stamp_from_s(d.t_s)))
         self._battery_pub.publish(
-            convert.storage_to_msg(k, d.t_s, self.plant.e_s_j, self.model.battery)
+            convert.storage_to_msg(
+                k, d.t_s, self.plant.e_s_j, self.model.battery, self.plant.engine
+            )
         )
         self._demand_pub.publish(convert.demand_to_msg(d))
         if self.mode == "lockstep":
@@ -287,7 +289,9 @@ class PlantSimNode(Node):
         t_end = self.plant.t_s
         self._clock_pub.publish(ClockMsg(clock=convert.stamp_from_s(t_end)))
         self._battery_pub.publish(
-            convert.storage_to_msg(n, t_end, self.plant.e_s_j, self.model.battery)
+            convert.storage_to_msg(
+                n, t_end, self.plant.e_s_j, self.model.battery, self.plant.engine
+            )
         )
         self.publish_diagnostics()
         self.get_logger().info(

@@ -34,7 +34,9 @@ BATTERY = topics.BATTERY
 _DEMAND_FIELDS = fields.DEMAND.names
 #: The PlantState fields a Run has a signal for (all but the text and the distance).
 _PLANT_FIELDS = tuple(
-    n for n in fields.PLANT.names if n not in fields.PLANT.names_of(fields.STR) + ("distance_m",)
+    n
+    for n in fields.PLANT.names
+    if n not in fields.PLANT.names_of(fields.STR) + ("distance_m", *fields.PLANT_ENGINE_FIELDS)
 )
 
 

@@ -16,6 +16,7 @@ from hev_em.messages import fields, topics
 from hev_em.messages.fields import COMMAND, DEMAND, PLANT, STORAGE, Storage
 from hev_em.model import identity
 from hev_em.model.demand import DemandSeries
+from hev_em.model.engine_state import StartRules
 from hev_em.model.topology import PowerFlow, Topology
 from hev_em.sim.plant import PlantStep
 from hev_em.sim.run import Run
@@ -43,12 +44,19 @@ def record_run(
             )
             w.add_topic(name, t.type, qos)
         e_prev = run.e_s0_j
+        rules = StartRules.of(model.vehicle.engine)
+        engine = rules.initial()  # the plant's, replayed from the run's engine_on
+        starts = 0
+        held = run.signals.get("engine_held")
         sig = {k: v.tolist() for k, v in run.signals.items()}  # plain floats, unchanged
         for k in range(run.n_steps):
             d = demand.at(k)
             t1 = sig["t_s"][k]
             mode = Mode(int(sig["mode"][k]))
             engine_on = bool(sig["engine_on"][k])
+            engine_before = engine
+            starts += engine_on and not engine.on
+            engine = rules.advance(engine, engine_on, d.dt_s)
             cmd = Command(
                 k, engine_on, sig["p_em_w"][k], sig["p_s_w"][k], sig["lambda_gpj"][k], mode, 0.0
             )
@@ -69,10 +77,12 @@ def record_run(
                 bool(sig["clamped"][k]),
                 bool(sig["fallback"][k]),
                 "",
+                engine_held=held is not None and bool(held[k]),
+                engine_starts=starts,
             )
             t0_ns = _ns(d.t_s)
             w.write_dict(topics.DRIVE_DEMAND, fields.message_dict(DEMAND, d), t0_ns)
-            storage = Storage.of(k, d.t_s, e_prev, bat)
+            storage = Storage.of(k, d.t_s, e_prev, bat, engine_before)
             w.write_dict(topics.BATTERY, fields.message_dict(STORAGE, storage), t0_ns)
             w.write_dict(topics.EM_COMMAND, fields.message_dict(COMMAND, cmd, d.t_s), t0_ns)
             w.write_dict(topics.PLANT_STATE, fields.message_dict(PLANT, step), _ns(t1))

@@ -126,6 +126,15 @@ def _split(mv: Moves) -> tuple[Moves | None, Moves | None]:
     return on, off
 
 
+def _branch(
+    vpad: FloatArray, pad: int, lo: int, hi: int, mv: Moves | None, ramp: FloatArray
+) -> FloatArray:
+    """V on nodes lo..hi through one engine state's moves (+inf if it has none)."""
+    if mv is None:
+        return np.full(hi - lo + 1, INF)
+    return _stage_values(vpad, pad, lo, hi, mv, ramp)
+
+
 def solve_backward_engine(
     stages: Sequence[Stage],
     grid: Grid,
@@ -170,20 +179,12 @@ def solve_backward_engine(
                 f"step {k}: no state reachable from SOE0 can still reach the end constraint"
             )
         on_mv, off_mv = _split(mv)
-        inf = np.full(hi - lo + 1, INF)
-
-        def w_on(c: int, on_mv: Moves | None = on_mv, inf: FloatArray = inf) -> FloatArray:
-            if on_mv is None:
-                return inf
-            return _stage_values(vpad[lay.on(c)], pad, lo, hi, on_mv, ramp)
-
-        def w_off(c: int, off_mv: Moves | None = off_mv, inf: FloatArray = inf) -> FloatArray:
-            if off_mv is None:
-                return inf
-            return _stage_values(vpad[lay.off(c)], pad, lo, hi, off_mv, ramp)
-
-        on_vals = {c: w_on(c) for c in range(1, lay.c_on + 1)}
-        off_vals = {c: w_off(c) for c in range(1, lay.c_off + 1)}
+        on_vals = {
+            c: _branch(vpad[lay.on(c)], pad, lo, hi, on_mv, ramp) for c in range(1, lay.c_on + 1)
+        }
+        off_vals = {
+            c: _branch(vpad[lay.off(c)], pad, lo, hi, off_mv, ramp) for c in range(1, lay.c_off + 1)
+        }
         started = on_vals[1] + start_g
         vk = np.empty((n_s, hi - lo + 1))
         for c in range(1, lay.c_on + 1):

@@ -11,6 +11,7 @@ from typing import Any, Literal
 import numpy as np
 
 from hev_em.dp.backward import Backward, DpInfeasibleError
+from hev_em.dp.engine_dp import EngineBackward
 from hev_em.dp.grid import Grid
 from hev_em.model.topology import Topology
 from hev_em.sim.run import Run
@@ -39,7 +40,7 @@ class DpResult:
     soe_res: float  # grid step as a fraction of E_cap
     terminal: Terminal
     wall_s: dict[str, float] = field(default_factory=dict)  # stages, backward, forward, total
-    backward: Backward | None = None  # value function (kept only if asked for)
+    backward: Backward | EngineBackward | None = None  # value function (kept if asked for)
     #: What the run breaks (relax=True only): SOE window, end constraint; [] when none.
     violations: list[dict[str, Any]] = field(default_factory=list)
     #: relax=True: the window and end SOE the returned run was solved for.

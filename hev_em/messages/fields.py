@@ -21,6 +21,7 @@ from typing import Any
 from hev_em.messages import topics
 from hev_em.model.battery import Battery
 from hev_em.model.demand import Demand
+from hev_em.model.engine_state import EngineState
 from hev_em.model.topology import PowerFlow
 from hev_em.sim.plant import PlantStep
 from hev_em.strategy.controller import Command
@@ -52,7 +53,7 @@ def mode_of(value: int) -> Mode:
 
 @dataclass(frozen=True)
 class Storage:
-    """A StorageState in core form: the battery at the start of step k."""
+    """A StorageState in core form: the battery, and the engine, at the start of step k."""
 
     step: int
     t_s: float
@@ -63,9 +64,14 @@ class Storage:
     p_b_max_w: float
     soe_min: float
     soe_max: float
+    engine_state_valid: bool = False  # False: the engine state is unknown (older recordings)
+    engine_running: bool = False
+    engine_state_s: float = 0.0
 
     @classmethod
-    def of(cls, step: int, t_s: float, e_s_j: float, battery: Battery) -> Storage:
+    def of(
+        cls, step: int, t_s: float, e_s_j: float, battery: Battery, engine: EngineState | None
+    ) -> Storage:
         return cls(
             step,
             t_s,
@@ -76,7 +82,17 @@ class Storage:
             battery.p_b_max_w,
             battery.soe_min,
             battery.soe_max,
+            engine is not None,
+            engine is not None and engine.on,
+            0.0 if engine is None else engine.for_s,
         )
+
+    @property
+    def engine(self) -> EngineState | None:
+        """The engine state the plant sent, or None if it sent none."""
+        if not self.engine_state_valid:
+            return None
+        return EngineState(self.engine_running, self.engine_state_s)
 
 
 @dataclass(frozen=True)
@@ -203,6 +219,8 @@ STORAGE = Fields(
     (
         ("step", "step", INT),
         *_same(FLOAT, "e_s_j", "soe", "e_cap_j", "p_b_min_w", "p_b_max_w", "soe_min", "soe_max"),
+        *_same(BOOL, "engine_state_valid", "engine_running"),
+        ("engine_state_s", "engine_state_s", FLOAT),
     ),
 )
 COMMAND = Fields(
@@ -239,10 +257,15 @@ PLANT = Fields(
         ("fallback_used", "fallback", BOOL),
         ("fallback_reason", "reason", STR),
         ("distance_m", "distance_m", FLOAT),
+        ("engine_held", "engine_held", BOOL),
+        ("engine_starts", "engine_starts", INT),
     ),
     # PlantState has no slip power: a PlantStep read back has flow.p_slip_w NaN.
     nested=(("flow", PowerFlow, (("p_slip_w", math.nan),)),),
 )
+
+#: PlantState fields that recordings made before engine starts were modelled lack.
+PLANT_ENGINE_FIELDS = ("engine_held", "engine_starts")
 
 #: The field table of each closed-loop topic.
 BY_TOPIC: dict[str, Fields] = {f.topic: f for f in (DEMAND, STORAGE, COMMAND, PLANT)}

@@ -16,6 +16,7 @@ from hev_em.messages import fields
 from hev_em.messages.fields import COMMAND, DEMAND, FLOAT, PLANT, STORAGE, Fields, Storage
 from hev_em.model.battery import Battery
 from hev_em.model.demand import Demand
+from hev_em.model.engine_state import EngineState
 from hev_em.sim.plant import PlantStep
 from hev_em.strategy.controller import Command
 from hev_em_msgs.msg import DriveDemand, EmCommand, PlantState, StorageState
@@ -83,9 +84,17 @@ def demand_problem(msg: DriveDemand, n_gears: int) -> str:
 
 
 # -- StorageState -------------------------------------------------------------------------------
-def storage_to_msg(step: int, t_s: float, e_s_j: float, battery: Battery) -> StorageState:
-    """The battery at the start of step k (what the offline runner hands the strategy)."""
-    return to_msg(STORAGE, StorageState(), Storage.of(step, t_s, e_s_j, battery))
+def storage_to_msg(
+    step: int, t_s: float, e_s_j: float, battery: Battery, engine: EngineState | None = None
+) -> StorageState:
+    """The battery and the engine at the start of step k (what the offline runner hands the
+    strategy)."""
+    return to_msg(STORAGE, StorageState(), Storage.of(step, t_s, e_s_j, battery, engine))
+
+
+def engine_from_msg(msg: StorageState) -> EngineState | None:
+    """The engine's real state at the start of the step; None if the sender gave none."""
+    return EngineState(msg.engine_running, msg.engine_state_s) if msg.engine_state_valid else None
 
 
 def e_s_from_msg(msg: StorageState) -> float:
@@ -101,6 +110,10 @@ def storage_problem(msg: StorageState, battery: Battery) -> str:
         return f"soe {msg.soe!r} outside [0, 1]"
     if not 0.0 <= battery.soe(msg.e_s_j) <= 1.0:
         return f"e_s_j {msg.e_s_j!r} outside [0, E_cap]"
+    if msg.engine_state_valid and not (
+        math.isfinite(msg.engine_state_s) and msg.engine_state_s >= 0.0
+    ):
+        return f"engine_state_s {msg.engine_state_s!r} not a finite time >= 0"
     return ""
 
 

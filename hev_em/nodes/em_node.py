@@ -3,7 +3,8 @@
 Subscribes /hev/drive_demand and /hev/battery, and for each step k answers on /hev/em_command
 once both the demand and the StorageState of step k are there (either may come first). The
 decision is the core Strategy's, called exactly as the offline runner calls it:
-``strategy.step(demand, e_s_j)``. A message the law cannot use (non-finite, SOE outside
+``strategy.step(demand, e_s_j, engine)``, the engine's real state coming in StorageState.
+A message the law cannot use (non-finite, SOE outside
 [0, 1], a step out of order) gets the safe command (engine on, battery idle) and is counted
 on /diagnostics; the node never raises on input.
 """
@@ -206,7 +207,9 @@ class EmNode(Node):
         if smsg is None:
             self._reply_safe(dmsg)  # already counted by _on_battery (e_s_j unknown)
             return
-        cmd = self.strategy.step(convert.demand_from_msg(dmsg), convert.e_s_from_msg(smsg))
+        cmd = self.strategy.step(
+            convert.demand_from_msg(dmsg), convert.e_s_from_msg(smsg), convert.engine_from_msg(smsg)
+        )
         self.lambda_gpj = cmd.lambda_gpj
         self._publish(cmd, dmsg)
 

@@ -81,5 +81,5 @@ def simulate(
         plant.e_s0_j,
         v.engine.fuel_density_gpl,
         signals,
-        dict(extra or {}),
+        {"engine_min_time_breaks": plant.broken_steps, **(extra or {})},
     )

@@ -12,3 +12,9 @@ float64 p_b_min_w          # lower terminal power limit P_b,min [W]; < 0, the la
 float64 p_b_max_w          # upper terminal power limit P_b,max [W]; > 0, the largest charge
 float64 soe_min            # lowest admissible state of energy [-], 0..1
 float64 soe_max            # highest admissible state of energy [-], 0..1
+
+# The engine at the start of the step: plant state that carries over between steps, so that
+# the controller never assumes it (minimum on/off times, docs/engine_starts.md).
+bool engine_state_valid    # false: the sender does not know the engine state (older recordings) [-]
+bool engine_running        # the engine runs at the start of the step [-]
+float64 engine_state_s     # how long the engine has run (or stood) so far [s], >= 0

@@ -12,7 +12,7 @@ the lowest such P_s), then walks every sequence of such decisions.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,8 +21,11 @@ import pytest
 from hev_em.cycles import Cycle, load_cycle
 from hev_em.dp import DpInfeasibleError, Stage, solve_dp
 from hev_em.dp.backward import solve_backward
+from hev_em.dp.engine_dp import solve_backward_engine
 from hev_em.dp.grid import Grid, make_grid
 from hev_em.model.demand import demand_series
+from hev_em.model.engine_state import EngineState, StartRules
+from hev_em.model.paper import paper_vehicle
 from hev_em.model.parallel_hybrid import ParallelHybrid
 from hev_em.model.params import default_vehicle_path, load_vehicle
 from hev_em.strategy.ecms import EcmsLaw
@@ -59,26 +62,45 @@ def cells(
 
 
 def enumerate_optimum(
-    grid: Grid, n_steps: int, i0: int, terminal_ok: Callable[[int], bool], options: OptionsFn
+    grid: Grid,
+    n_steps: int,
+    i0: int,
+    terminal_ok: Callable[[int], bool],
+    options: OptionsFn,
+    rules: StartRules | None = None,
+    dts: Sequence[float] = (),
 ) -> float:
-    """Least total cost over all decision sequences from node i0 (inf if none is feasible)."""
+    """Least total cost over all decision sequences from node i0 (inf if none is feasible).
+
+    With `rules` every sequence also carries the engine's state in seconds, as the plant
+    does (hev_em.model.engine_state): a switch inside a minimum time is not a decision, and
+    a start costs start_fuel_g (dts: the step lengths)."""
     cost = np.zeros(1)
     node = np.array([i0])
+    engine = [StartRules().initial() if rules is None else rules.initial()]
     for k in range(n_steps):
         new_cost: list[float] = []
         new_node: list[int] = []
+        new_engine: list[EngineState] = []
         table = {
             int(i): options(k, int(i), float(grid.energy_j(k, int(i)))) for i in np.unique(node)
         }
-        for c, i in zip(cost.tolist(), node.tolist(), strict=True):
-            for oc, j, _ in table[i]:
+        for c, i, s in zip(cost.tolist(), node.tolist(), engine, strict=True):
+            for oc, j, on in table[i]:
+                if rules is not None:
+                    if not rules.allowed(s, on):
+                        continue
+                    oc += rules.start_fuel_of(s, on)
+                    new_engine.append(rules.advance(s, on, dts[k]))
+                else:
+                    new_engine.append(s)
                 new_cost.append(c + oc)
                 new_node.append(j)
         if not new_cost:
             return math.inf
         if len(new_cost) > MAX_PATHS:
             raise AssertionError("enumeration too large for this test case")
-        cost, node = np.array(new_cost), np.array(new_node)
+        cost, node, engine = np.array(new_cost), np.array(new_node), new_engine
     ok = np.array([terminal_ok(int(j)) for j in node])
     return float(np.min(cost[ok])) if ok.any() else math.inf
 
@@ -178,6 +200,55 @@ def test_random_problems_equal_enumeration(seed: int) -> None:
     assert not np.any(np.isnan(bw.rows))
 
 
+def random_rules(seed: int) -> StartRules:
+    """Start fuel and minimum times of a few steps (0 among them), for the engine-state DP."""
+    rng = np.random.default_rng(10_000 + seed)
+    return StartRules(
+        float(rng.choice([0.0, 0.3, 2.0])),
+        float(rng.choice([0.0, 1.0, 2.0, 3.0])),
+        float(rng.choice([0.0, 1.0, 2.0, 4.0])),
+    )
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_random_problems_with_starts_equal_enumeration(seed: int) -> None:
+    """The engine-state DP (dp/engine_dp.py) against sequences that carry the plant's engine
+    state in seconds: start fuel in the cost, minimum times as constraints."""
+    pb = random_problem(seed)
+    rules = random_rules(seed)
+    grid, n_steps = pb.grid, len(pb.stages)
+    if pb.at_least:
+        ok: Callable[[int], bool] = lambda j: grid.i_ref <= j < grid.n_valid(n_steps)  # noqa: E731
+    else:
+        ok = lambda j: j == grid.i_ref  # noqa: E731
+    dts = [st.dt_s for st in pb.stages]
+    opts = stage_options(grid, pb.stages)
+    best = enumerate_optimum(grid, n_steps, pb.i0, ok, opts, rules, dts)
+    if not math.isfinite(best):
+        with pytest.raises(DpInfeasibleError):
+            solve_backward_engine(pb.stages, grid, pb.i0, rules, pb.at_least)
+        return
+    bw = solve_backward_engine(pb.stages, grid, pb.i0, rules, pb.at_least)
+    assert bw.value_g == pytest.approx(best, rel=1e-9, abs=1e-9)
+    assert not np.any(np.isnan(bw.rows))
+
+
+def test_starts_matter_in_enough_random_problems() -> None:
+    """The start family must exercise the rules: in many feasible problems they change the
+    optimum (more fuel), not only the infeasibility path."""
+    changed = 0
+    for seed in SEEDS:
+        pb = random_problem(seed)
+        try:
+            free = solve_backward(pb.stages, pb.grid, pb.i0, pb.at_least).value_g
+            rules = random_rules(seed)
+            cost = solve_backward_engine(pb.stages, pb.grid, pb.i0, rules, pb.at_least).value_g
+        except DpInfeasibleError:
+            continue
+        changed += cost > free + 1e-9
+    assert changed >= 0.2 * len(SEEDS)
+
+
 def test_enough_random_problems_are_feasible() -> None:
     """The random family must exercise the DP, not only its infeasibility path."""
     feasible = 0
@@ -204,6 +275,7 @@ def _short_cycle(start: int, n_steps: int) -> Cycle:
     )
 
 
+@pytest.mark.parametrize("starts", [False, True], ids=["paper", "starts"])
 @pytest.mark.parametrize(
     ("start", "n_steps", "soe_res", "soe0", "soe_ref", "terminal"),
     [
@@ -223,9 +295,12 @@ def test_real_model_equals_enumeration(
     soe0: float | None,
     soe_ref: float | None,
     terminal: str,
+    starts: bool,
 ) -> None:
-    """Tiny cycles with the real model; the enumeration asks the model itself at every node."""
+    """Tiny cycles with the real model; the enumeration asks the model itself at every node.
+    starts: the vehicle file's start fuel and minimum times (else the paper's free starts)."""
     vehicle = load_vehicle(default_vehicle_path())
+    vehicle = vehicle if starts else paper_vehicle(vehicle)
     model = ParallelHybrid(vehicle)
     law = EcmsLaw(model)
     demand = demand_series(vehicle, _short_cycle(start, n_steps))
@@ -263,7 +338,8 @@ def test_real_model_equals_enumeration(
         ok: Callable[[int], bool] = lambda j: j == grid.i_ref  # noqa: E731
     else:
         ok = lambda j: grid.i_ref <= j < top  # noqa: E731
-    best = enumerate_optimum(grid, n_steps, i0, ok, options)
+    rules = StartRules.of(vehicle.engine) if starts else None
+    best = enumerate_optimum(grid, n_steps, i0, ok, options, rules, list(demand.dt_s))
     assert math.isfinite(best)
     assert res.value_g == pytest.approx(best, rel=1e-9, abs=1e-9)
     # the physical run of the policy costs what the DP said (its landings are on nodes here)

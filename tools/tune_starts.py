@@ -1,0 +1,56 @@
+"""Tune the law's start settings (docs/engine_starts.md (S4)-(S5)) on the six bundled cycles.
+
+For every vehicle file and bundled cycle the DP with the file's start costs is solved once;
+then ecms-pi runs for each (start_horizon_s, start_share) of the grid. Printed: per setting
+the worst corrected-fuel gap to DP and the worst ratio of starts, over all cars and cycles.
+Only the bundled cycles are used (the project's tuning rule).
+
+    python tools/tune_starts.py
+"""
+
+from __future__ import annotations
+
+import itertools
+
+from hev_em.cycles import bundled_cycle_names, load_cycle
+from hev_em.dp import solve_dp
+from hev_em.model.demand import demand_series
+from hev_em.model.factory import make_topology
+from hev_em.model.params import load_vehicle
+from hev_em.sim.simulate import simulate
+from hev_em.strategy.factory import make_strategy
+
+FILES = ("config/p_hev_midsize.yaml", "config/s_hev.yaml", "config/sp_hev.yaml")
+HORIZONS_S = (10.0, 20.0, 40.0, 80.0, 160.0)
+SHARES = (0.25, 0.5, 0.75, 1.0)
+
+
+def main() -> None:
+    cases = []
+    for f in FILES:
+        v = load_vehicle(f)
+        m = make_topology(v)
+        for c in bundled_cycle_names():
+            dem = demand_series(v, load_cycle(c))
+            dp = solve_dp(m, dem, relax=True, progress=False).summary()
+            cases.append((v, c, dem, dp))
+            print(f"DP {v.name} {c}: {dp['engine_starts']} starts {dp['fuel_corrected_g']:.2f} g")
+    for t_a, share in itertools.product(HORIZONS_S, SHARES):
+        gaps, ratios, breaks = [], [], 0
+        for v, c, dem, dp in cases:
+            st = v.strategy.model_copy(update={"start_horizon_s": t_a, "start_share": share})
+            m = make_topology(v.model_copy(update={"strategy": st}))
+            s = simulate(m, dem, make_strategy(m, "ecms-pi")).summary()
+            gaps.append(100.0 * (s["fuel_corrected_g"] / dp["fuel_corrected_g"] - 1.0))
+            ratios.append(s["engine_starts"] / max(1, dp["engine_starts"]))
+            breaks += s["engine_min_time_breaks"]
+        print(
+            f"T_a {t_a:5.0f} s, a {share:.2f}: worst gap {max(gaps):5.2f} %, mean "
+            f"{sum(gaps) / len(gaps):5.2f} %, worst starts ratio {max(ratios):4.2f}, "
+            f"breaks {breaks}",
+            flush=True,
+        )
+
+
+if __name__ == "__main__":
+    main()
