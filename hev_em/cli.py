@@ -184,7 +184,6 @@ def _summary_text(s: dict[str, Any]) -> str:
 def cmd_table3(args: argparse.Namespace) -> int:
     from hev_em.analysis.plots import plot_run
     from hev_em.analysis.scenarios import SimRow, table3_markdown, table3_rows
-
     from hev_em.model.factory import make_topology
     from hev_em.model.paper import paper_vehicle
 

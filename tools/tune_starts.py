@@ -21,8 +21,8 @@ from hev_em.sim.simulate import simulate
 from hev_em.strategy.factory import make_strategy
 
 FILES = ("config/p_hev_midsize.yaml", "config/s_hev.yaml", "config/sp_hev.yaml")
-HORIZONS_S = (10.0, 20.0, 40.0, 80.0, 160.0)
-SHARES = (0.25, 0.5, 0.75, 1.0)
+HORIZONS_S = (4.0, 10.0, 30.0)
+SHARES = (0.5, 0.75, 0.9)
 
 
 def main() -> None:
@@ -37,7 +37,7 @@ def main() -> None:
             print(f"DP {v.name} {c}: {dp['engine_starts']} starts {dp['fuel_corrected_g']:.2f} g")
     for t_a, share in itertools.product(HORIZONS_S, SHARES):
         gaps, ratios, breaks = [], [], 0
-        for v, c, dem, dp in cases:
+        for v, _c, dem, dp in cases:
             st = v.strategy.model_copy(update={"start_horizon_s": t_a, "start_share": share})
             m = make_topology(v.model_copy(update={"strategy": st}))
             s = simulate(m, dem, make_strategy(m, "ecms-pi")).summary()

@@ -88,6 +88,7 @@ class EcmsStrategy:
 
     def reset(self) -> None:
         self.lam.reset()
+        self.starts.reset()
 
 
 class AdaptiveEcmsStrategy:
@@ -123,6 +124,7 @@ class AdaptiveEcmsStrategy:
     def reset(self) -> None:
         self.lam.reset()
         self.horizon.reset()
+        self.starts.reset()
 
 
 def _start_law(law: EcmsLaw) -> StartAwareLaw:

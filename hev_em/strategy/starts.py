@@ -31,6 +31,9 @@ class StartAwareLaw:
         self.horizon_s = horizon_s  # T_a
         self.start_share = start_share  # a
 
+    def reset(self) -> None:
+        """Stateless: the engine state comes with each call (plant state)."""
+
     def penalty_gps(self, engine: EngineState) -> float:
         """The switch's share of a start per second of the horizon, (S4) or (S5)."""
         r = self.rules

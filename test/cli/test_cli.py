@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -11,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from hev_em.cli import main
+from hev_em.model.params import default_vehicle_path
 
 
 def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
@@ -110,6 +112,16 @@ def test_user_mistakes_are_one_line(args: list[str], message: str) -> None:
     assert p.returncode == 2
     assert message in p.stderr
     assert "Traceback" not in p.stderr
+
+
+@pytest.mark.parametrize("key", ["start_fuel_g", "min_on_s", "min_off_s"])
+def test_bad_engine_start_key_is_refused_at_load(tmp_path: Path, key: str) -> None:
+    """A negative start fuel or minimum time: exit 2, the key named, nothing run."""
+    text = default_vehicle_path().read_text(encoding="utf-8")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(re.sub(rf"^(\s*{key}:).*$", r"\1 -1.0", text, flags=re.M), encoding="utf-8")
+    p = run_cli("simulate", "--vehicle", str(bad), "--cycle", "nedc")
+    assert p.returncode == 2 and f"engine.{key}" in p.stderr and "Traceback" not in p.stderr
 
 
 def test_bad_csv_names_the_line(tmp_path: Path) -> None:

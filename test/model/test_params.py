@@ -34,6 +34,11 @@ def test_default_vehicle_matches_the_paper() -> None:
         (lambda d: d["engine"].__setitem__("f1_gps", [0.1] * 3), "f1_gps"),
         (lambda d: d.__setitem__("colour", "red"), "colour"),
         (lambda d: d["strategy"].__setitem__("k_p_gpj", float("nan")), "strategy.k_p_gpj"),
+        *(
+            (lambda d, k=k, x=x: d["engine"].__setitem__(k, x), f"engine.{k}")
+            for k in ("start_fuel_g", "min_on_s", "min_off_s")
+            for x in (-1.0, float("nan"), float("inf"))
+        ),
     ],
 )
 def test_bad_key_is_named(mutate: Any, key: str) -> None:

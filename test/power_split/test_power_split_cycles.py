@@ -46,7 +46,7 @@ def nedc_steps(
     plant = Plant(sp_model)
     steps = []
     for dk in d.steps():
-        cmd = strategy.step(dk, plant.e_s_j)
+        cmd = strategy.step(dk, plant.e_s_j, plant.engine)  # as the runner calls it
         steps.append(plant.step(dk, cmd.engine_on, cmd.p_em_w, cmd.p_em1_w, cmd.p_em2_w))
     return run, steps
 

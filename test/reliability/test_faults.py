@@ -2,7 +2,9 @@
 
 - em_node is SIGKILLed in the middle of a lockstep NEDC run and started again: the plant
   falls back for exactly the steps without a controller, keeps going, and is back under
-  closed-loop control once em_node is; mcap_logger_node's recording shows every step.
+  closed-loop control once em_node is; mcap_logger_node's recording shows every step. The
+  engine keeps its minimum on/off times over the whole run: the restarted em_node gets the
+  engine's real state in StorageState and never needs the plant to hold it.
 - plant_sim_node is SIGKILLed: em_node keeps running and reports the stale input on
   /diagnostics; a new plant run (step 0 again) is answered as a new run, with no fallback.
 """
@@ -19,6 +21,8 @@ from reliability_helpers import load_bench, write_cycle_csv
 from ros_fixtures import ros_params
 
 from hev_em.bag import BagReader
+from hev_em.model.engine_state import StartRules
+from hev_em.model.params import default_vehicle_path, load_vehicle
 from hev_em.nodes import topics
 from hev_em_msgs.msg import DriveDemand, EmCommand, PlantState
 
@@ -127,6 +131,20 @@ def test_em_node_killed_and_restarted_mid_run(
     unlogged = [k for k in after if k not in logged]
     assert unlogged == after[: len(unlogged)], "a command is missing later than the restart"
     assert len(unlogged) < len(after)
+    # Minimum times (the default vehicle's) across the kill and the restart: every whole
+    # on- and off-period lasts them (1 s steps); the new em_node never asks for a switch
+    # inside one (no step after the gap is held by the plant).
+    rules = StartRules.of(load_vehicle(default_vehicle_path()).engine)
+    assert rules.min_on_s > 0.0 and rules.min_off_s > 0.0
+    on = [bool(s.engine_on) for s in states]
+    edges = [k for k in range(1, NEDC_STEPS) if on[k] != on[k - 1]]
+    for a, b in zip(edges, edges[1:], strict=False):
+        least = rules.min_on_s if on[a] else rules.min_off_s
+        assert b - a >= least, f"{'on' if on[a] else 'off'} for {b - a} s from step {a}"
+    assert not any(states[k].engine_held for k in after), "the new em_node broke a minimum"
+    assert states[-1].engine_starts == sum(
+        1 for k in range(NEDC_STEPS) if on[k] and (k == 0 or not on[k - 1])
+    )
     print(
         f"\nem_node killed after step {seen_at_kill}; fallback steps {gap[0]}..{gap[-1]} "
         f"({len(gap)} x {COMMAND_TIMEOUT_S} s timeout), closed loop again from {gap[-1] + 1}; "

@@ -27,9 +27,10 @@ def test_pi_lambda_is_charge_sustaining(car: str, profile: Profile, cycle: str) 
 
 
 #: ecms-api's end-SOE band per car on the two in-sample cycles below, as tuned
-#: (bench/results/tune_lambda_round2.md): the P-HEV misses 0.02 on NEDC (0.023), a limit
-#: stated in docs/lambda_adaptation.md; the others hold CS_BAND.
-API_BAND = {"p_hev": 0.025, "s_hev": CS_BAND, "sp_hev": CS_BAND}
+#: (bench/results/tune_lambda_round2.md): the P-HEV misses 0.02 on NEDC (0.023 with free
+#: starts, 0.028 with the file's engine starts), a limit stated in docs/lambda_adaptation.md;
+#: the others hold CS_BAND.
+API_BAND = {"p_hev": 0.03, "s_hev": CS_BAND, "sp_hev": CS_BAND}
 
 
 @pytest.mark.parametrize("cycle", ["nedc", "udds"])

@@ -1,5 +1,6 @@
 """DP as the benchmark of the online law on the two-MG cars over NEDC, WLTC 3b and FTP-75
-(the P-HEV's, with its grid convergence, is test/dp/test_dp_nedc.py).
+(the P-HEV's, with its grid convergence, is test/dp/test_dp_nedc.py), in the paper's study:
+free engine starts (hev_em.model.paper; with starts: test_engine_starts.py).
 
 The DP ends at SOE_ref without a clamp or fallback; Sim3 (constant lambda ending at SOE_ref)
 is within the car's band of the DP either way, SOE-corrected with Sim3's lambda; the DP saves
@@ -11,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import pytest
-from topologies.cases import CYCLES, car_demand, car_model, car_run
+from topologies.cases import CYCLES, car_demand, car_run, paper_model
 
 from hev_em.analysis.lambda_search import find_lambda
 from hev_em.dp import solve_dp
@@ -41,7 +42,7 @@ BANDS = {
 @pytest.mark.parametrize("cycle", CYCLES)
 @pytest.mark.parametrize("car", sorted(BANDS))
 def test_dp_is_the_benchmark_of_the_online_law(car: str, cycle: str) -> None:
-    model, demand, band = car_model(car), car_demand(car, cycle), BANDS[car]
+    model, demand, band = paper_model(car), car_demand(car, cycle), BANDS[car]
     soe_ref = model.vehicle.strategy.soe_ref
     dp = solve_dp(model, demand)
     sim3 = find_lambda(model, demand, soe_ref)
@@ -56,7 +57,7 @@ def test_dp_is_the_benchmark_of_the_online_law(car: str, cycle: str) -> None:
     s3_corr = sim3.run.fuel_corrected_g(lam)
     assert abs(s3_corr / dp_corr - 1.0) <= band.sim3
     if band.pi is not None:
-        pi = car_run(car, cycle, "ecms-pi")
+        pi = car_run(car, cycle, "ecms-pi", paper=True)
         gap = pi.fuel_corrected_g(pi.lambda_mean_gpj) / dp_corr - 1.0
         assert -band.pi[0] <= gap <= band.pi[1]
     base = simulate(model, demand, make_strategy(model, "baseline")).fuel_g
