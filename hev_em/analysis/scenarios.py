@@ -61,6 +61,7 @@ class SimRow:
             "soe_end": self.run.e_s_end_j / self.run.e_cap_j,
             "lambda_gpj": self.lambda_gpj,
             "residual_soe": self.residual_soe,
+            "engine_starts": self.run.engine_periods()["engine_starts"],
             **self.run.shortfall(),
         }
 
@@ -90,7 +91,7 @@ def table3_markdown(rows: list[dict[str, Any]]) -> str:
     """The Table-III comparison beside the paper's reported savings."""
     head = (
         "| sim | strategy | fuel [g] | SOE end | fuel, SOE-corrected [g] | reduction [%] | "
-        "paper [%] | lambda [g/J] |\n|---|---|---|---|---|---|---|---|\n"
+        "paper [%] | lambda [g/J] | starts |\n|---|---|---|---|---|---|---|---|---|\n"
     )
     lines = []
     for r in rows:
@@ -104,6 +105,7 @@ def table3_markdown(rows: list[dict[str, Any]]) -> str:
         lam_s = "n/a" if lam is None else f"{lam:.4e}"
         lines.append(
             f"| {r['sim']} | {r['description']} | {r['fuel_g']:.2f} | {r['soe_end']:.4f} | "
-            f"{r['fuel_corrected_g']:.2f} | {r['reduction_pct']:.2f} | {paper_s} | {lam_s} |"
+            f"{r['fuel_corrected_g']:.2f} | {r['reduction_pct']:.2f} | {paper_s} | {lam_s} | "
+            f"{r['engine_starts']} |"
         )
     return head + "\n".join(lines) + "\n"
