@@ -43,6 +43,9 @@ EXPECTED_FIELDS: dict[type, dict[str, str]] = {
         "p_b_max_w": "double",
         "soe_min": "double",
         "soe_max": "double",
+        "engine_state_valid": "boolean",
+        "engine_running": "boolean",
+        "engine_state_s": "double",
     },
     EmCommand: {
         "p_em_w": "double",
@@ -73,6 +76,8 @@ EXPECTED_FIELDS: dict[type, dict[str, str]] = {
         "fallback_used": "boolean",
         "fallback_reason": "string",
         "distance_m": "double",
+        "engine_held": "boolean",
+        "engine_starts": "uint64",
     },
 }
 

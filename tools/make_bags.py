@@ -2,8 +2,8 @@
 
 Run inside the environment: `source env.sh && python tools/make_bags.py`. The reference run
 is a real recording of the ROS graph (bringup: plant_sim_node, em_node, mcap_logger_node,
-lockstep, default P-HEV, ecms-pi on NEDC); test/bag/test_bundled_bags.py checks that both
-stay equal to what the code produces now.
+lockstep, default P-HEV with the paper's free engine starts, ecms-pi on NEDC);
+test/bag/test_bundled_bags.py checks that both stay equal to what the code produces now.
 """
 
 from __future__ import annotations
@@ -15,9 +15,11 @@ from pathlib import Path
 
 from hev_em.cycles import bundled_cycle_names, load_cycle
 from hev_em.cycles.cycle_bag import write_cycle_bag
+from hev_em.model.paper import write_paper_vehicle
+from hev_em.model.params import default_vehicle_path
 
 BAGS = Path(__file__).resolve().parents[1] / "bags"
-REFERENCE = BAGS / "nedc_closed_loop.mcap"
+REFERENCE = BAGS / "nedc_closed_loop.mcap"  # recorded with hev_em.model.paper's vehicle
 
 
 def main() -> int:
@@ -27,7 +29,10 @@ def main() -> int:
         path.chmod(0o644)
         print(f"wrote {path}")
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    cmd = ["bringup", "--cycle", "nedc", "--strategy", "ecms-pi", "--record", str(REFERENCE)]
+    # The reference run is the paper's study: the default P-HEV with free engine starts.
+    vehicle = write_paper_vehicle(default_vehicle_path(), BAGS.parent / "out" / "p_hev_paper.yaml")
+    cmd = ["bringup", "--cycle", "nedc", "--strategy", "ecms-pi", "--vehicle", str(vehicle)]
+    cmd += ["--record", str(REFERENCE)]
     if REFERENCE.exists():
         REFERENCE.unlink()
     done = subprocess.run(cmd, env=env, check=False)

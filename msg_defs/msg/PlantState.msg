@@ -24,4 +24,4 @@ bool fallback_used         # true if the plant applied the safe fallback command
 string fallback_reason     # why the fallback was used (missing, late, stale, invalid); empty if none
 float64 distance_m         # distance driven since the start [m]
 bool engine_held           # true if the plant held the engine in its state for a minimum on/off time [-]
-uint32 engine_starts       # engine starts since the start of the run, this step's included [-]
+uint64 engine_starts       # engine starts since the start of the run, this step's included [-]

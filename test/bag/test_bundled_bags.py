@@ -14,6 +14,8 @@ from hev_em.analysis.compare import compare_bag
 from hev_em.bag import BagReader
 from hev_em.cycles import bundled_cycle_names, load_cycle
 from hev_em.model.demand import DemandSeries
+from hev_em.model.factory import make_topology
+from hev_em.model.paper import paper_vehicle
 from hev_em.model.parallel_hybrid import ParallelHybrid
 from hev_em.sim.simulate import simulate
 from hev_em.strategy.factory import make_strategy
@@ -38,7 +40,8 @@ def test_reference_closed_loop_run(model: ParallelHybrid, nedc_demand: DemandSer
     assert reader.qos_profiles("/hev/plant_state")  # rosbag2's offered_qos_profiles
     reader.verify()  # every message decodes with its ros2msg schema
     obj, _ = compare_bag(bag)
-    offline = simulate(model, nedc_demand, make_strategy(model, "ecms-pi"))
+    paper = make_topology(paper_vehicle(model.vehicle))  # the bag is the paper's study
+    offline = simulate(paper, nedc_demand, make_strategy(paper, "ecms-pi"))
     assert obj["fuel_g"] == offline.fuel_g, REGEN  # the ROS loop reproduces the offline run
     assert obj["soe_end"] == offline.e_s_end_j / offline.e_cap_j, REGEN
     assert obj["fallback_steps"] == 0 and 0.0 < obj["gap_pct"] < 2.0
