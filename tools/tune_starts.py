@@ -1,4 +1,4 @@
-"""Tune the law's start settings (docs/engine_starts.md (S4)-(S5)) on the six bundled cycles.
+"""Tune the law's start settings (docs/engine_starts.md (E4)-(E5)) on the six bundled cycles.
 
 For every vehicle file and bundled cycle the DP with the file's start costs is solved once;
 then ecms-pi runs for each (start_horizon_s, start_share) of the grid. Printed: per setting

@@ -1,6 +1,6 @@
 """The DP with engine starts: the engine state and its timer as DP states.
 
-docs/engine_starts.md, eq. (S7)-(S9). Beside E_s the state holds whether the engine runs
+docs/engine_starts.md, eq. (E7)-(E9). Beside E_s the state holds whether the engine runs
 and for how many steps c it has been in that state, counted up to C (C steps last at least
 the minimum time on every step of the cycle: C = ceil(min_s / min dt), at least 1). From
 (on, c) the engine stays on to (on, min(c + 1, C_on)) at the stage's engine-on fuel, or stops

@@ -128,7 +128,7 @@ class AdaptiveEcmsStrategy:
 
 
 def _start_law(law: EcmsLaw) -> StartAwareLaw:
-    """(S4)-(S6) around the law, with the settings of the vehicle's strategy section."""
+    """(E4)-(E6) around the law, with the settings of the vehicle's strategy section."""
     st = law.plant.vehicle.strategy
     return StartAwareLaw(law, st.start_horizon_s, st.start_share)
 

@@ -1,16 +1,16 @@
 """The law (61) with engine starts: start fuel and minimum run/stop times, online.
 
-docs/engine_starts.md derives it beside (51)-(61), eq. (S1)-(S6). In short: the engine
+docs/engine_starts.md derives it beside (51)-(61), eq. (E1)-(E6). In short: the engine
 state S carries a value of its own, mu = V(off) - V(on) in [0, m_st] (a running engine saves
 the start it would otherwise need). With no knowledge of the cycle the law assumes the
 decision it takes is kept for a horizon T_a (at least the minimum time the switch starts)
 and splits the start between the two switches by a share a:
 
-    start (S: 0 -> 1)  iff  H_1 + a m_st / max(T_a, min_on_s)  <  H_0           (S4)
-    stop  (S: 1 -> 0)  iff  H_0 + (1 - a) m_st / max(T_a, min_off_s)  <  H_1     (S5)
+    start (S: 0 -> 1)  iff  H_1 + a m_st / max(T_a, min_on_s)  <  H_0           (E4)
+    stop  (S: 1 -> 0)  iff  H_0 + (1 - a) m_st / max(T_a, min_off_s)  <  H_1     (E5)
 
 with H_1, H_0 the minimised costs of the two branches, (51)-(59). Inside a minimum time
-the engine holds its state (S6); it switches only when the held branch is infeasible.
+the engine holds its state (E6); it switches only when the held branch is infeasible.
 PI lambda (71) acts on lambda as before: this only decides S. With free starts
 (StartRules.free) it is the law (61) itself, bit for bit.
 """
@@ -23,7 +23,7 @@ from hev_em.strategy.ecms import Decision, EcmsLaw, safe_decision
 
 
 class StartAwareLaw:
-    """(61) with (S4)-(S6) over any Topology."""
+    """(61) with (E4)-(E6) over any Topology."""
 
     def __init__(self, law: EcmsLaw, horizon_s: float, start_share: float) -> None:
         self.law = law
@@ -35,7 +35,7 @@ class StartAwareLaw:
         """Stateless: the engine state comes with each call (plant state)."""
 
     def penalty_gps(self, engine: EngineState) -> float:
-        """The switch's share of a start per second of the horizon, (S4) or (S5)."""
+        """The switch's share of a start per second of the horizon, (E4) or (E5)."""
         r = self.rules
         if engine.on:
             return (1.0 - self.start_share) * r.start_fuel_g / max(self.horizon_s, r.min_off_s)
@@ -44,13 +44,13 @@ class StartAwareLaw:
     def decide(
         self, d: Demand, e_s_j: float, lam: float, engine: EngineState | None = None
     ) -> Decision:
-        """The branch (S4)-(S6) choose; without an engine state (or with free starts), (61)."""
+        """The branch (E4)-(E6) choose; without an engine state (or with free starts), (61)."""
         law = self.law
         if engine is None or self.rules.free:
             return law.decide(d, e_s_j, lam)
         on = law.solve_engine_on(d, e_s_j, lam)
         off = law.solve_engine_off(d, e_s_j, lam)
-        if not self.rules.allowed(engine, not engine.on):  # (S6): hold while a minimum runs
+        if not self.rules.allowed(engine, not engine.on):  # (E6): hold while a minimum runs
             held = on if engine.on else off
             other = off if engine.on else on
             best = held if held is not None else other
@@ -59,6 +59,6 @@ class StartAwareLaw:
             best = on if off is None else off
             return best if best is not None else safe_decision(law.plant, d, e_s_j)
         pen = self.penalty_gps(engine)
-        if engine.on:  # (S5): stop only if off is cheaper by the stop's share
+        if engine.on:  # (E5): stop only if off is cheaper by the stop's share
             return off if off.cost_gps + pen < on.cost_gps else on
-        return on if on.cost_gps + pen < off.cost_gps else off  # (S4)
+        return on if on.cost_gps + pen < off.cost_gps else off  # (E4)

@@ -1,4 +1,4 @@
-"""The law with engine starts, (S4)-(S6) of docs/engine_starts.md, on single ticks: it holds
+"""The law with engine starts, (E4)-(E6) of docs/engine_starts.md, on single ticks: it holds
 inside a minimum time whatever the costs say, charges a start's share to a switch, and is
 the law (61) itself with free starts."""
 
