@@ -178,6 +178,8 @@ def _summary_text(s: dict[str, Any]) -> str:
         f"{s['fuel_l_per_100km']:.3f} L/100 km over {s['distance_m'] / 1e3:.3f} km; "
         f"SOE {s['soe_start']:.4f} -> {s['soe_end']:.4f}; corrected {s['fuel_corrected_g']:.2f} g"
         f"\nmodes: {modes}"
+        f"\nengine: {s['engine_starts']} starts, shortest on/off {s['engine_on_min_s']}/"
+        f"{s['engine_off_min_s']} s, {s.get('engine_min_time_breaks', 0)} minimum times broken"
     )
 
 

@@ -188,10 +188,10 @@ class StrategyParams(_Strict):
     api_guard: float = Field(default=0.05, ge=0.0, lt=0.5)  # (A3) reference kept this far inside
     # Engine starts in the law (docs/engine_starts.md (E4)-(E5)): a switch is taken as kept
     # for start_horizon_s (T_a, at least the minimum time it starts), and start_share (a) of
-    # a start is charged to the start, the rest to the stop. One setting for every car, tuned
-    # on the six bundled cycles (tools/tune_starts.py).
-    start_horizon_s: float = Field(default=4.0, gt=0.0, lt=1e4)
-    start_share: float = Field(default=0.75, ge=0.0, le=1.0)
+    # a start is charged to the start, the rest to the stop. One setting for every car, chosen
+    # on the six bundled cycles (tools/tune_starts.py, docs/engine_starts.md).
+    start_horizon_s: float = Field(default=10.0, gt=0.0, lt=1e4)
+    start_share: float = Field(default=0.5, ge=0.0, le=1.0)
 
     @model_validator(mode="after")
     def _check(self) -> StrategyParams:

@@ -8,12 +8,15 @@ import pytest
 
 from hev_em.analysis.scenarios import table3_rows
 from hev_em.model.demand import DemandSeries
+from hev_em.model.factory import make_topology
+from hev_em.model.paper import paper_vehicle
 from hev_em.model.parallel_hybrid import ParallelHybrid
 
 
 @pytest.fixture(scope="module")
 def table(model: ParallelHybrid, nedc_demand: DemandSeries) -> dict[str, dict[str, Any]]:
-    rows = table3_rows(model, nedc_demand)
+    """The study as `hev-em table3` runs it: the paper's free engine starts."""
+    rows = table3_rows(make_topology(paper_vehicle(model.vehicle)), nedc_demand)
     base = rows[0].run.fuel_g
     return {r.name: r.as_dict(base) | {"run": r.run} for r in rows}
 
@@ -75,4 +78,5 @@ def test_paper_column_and_lambda_are_na_where_they_do_not_apply() -> None:
     assert [r["paper_reduction_pct"] for r in table] == [None, None]
     assert table[0]["lambda_gpj"] is None and table[1]["lambda_gpj"] == 1e-4
     lines = table3_markdown(table).splitlines()[2:]
-    assert lines[0].endswith("| n/a | n/a |") and lines[1].endswith("| n/a | 1.0000e-04 |")
+    # the last column: the run's engine starts (the baseline starts it once)
+    assert lines[0].endswith("| n/a | n/a | 1 |") and lines[1].endswith("| n/a | 1.0000e-04 | 1 |")
