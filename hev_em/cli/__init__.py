@@ -99,6 +99,8 @@ def _summary_text(s: dict[str, Any]) -> str:
         f"{s['fuel_l_per_100km']:.3f} L/100 km over {s['distance_m'] / 1e3:.3f} km; "
         f"SOE {s['soe_start']:.4f} -> {s['soe_end']:.4f}; corrected {s['fuel_corrected_g']:.2f} g"
         f"\nmodes: {modes}"
+        f"\nengine: {s['engine_starts']} starts, shortest on/off {s['engine_on_min_s']}/"
+        f"{s['engine_off_min_s']} s, {s.get('engine_min_time_breaks', 0)} minimum times broken"
     )
 
 
@@ -109,8 +111,11 @@ FIG5_LABELS = {"Sim3": "Sim3 (constant λ)", "Sim4": "Sim4 (PI λ)", "Sim2": "DP
 def cmd_table3(args: argparse.Namespace) -> int:
     from hev_em.analysis.plots import plot_run
     from hev_em.analysis.scenarios import SimRow, table3_markdown, table3_rows
+    from hev_em.model.factory import make_topology
+    from hev_em.model.paper import paper_vehicle
 
     model, demand = _model_and_demand(args)
+    model = make_topology(paper_vehicle(model.vehicle))  # the paper's free engine starts
     rows = table3_rows(model, demand)
     if not args.no_dp:
         dp_run = _dp_run(model, demand, args.dp_resolution)

@@ -41,14 +41,16 @@ def simulate(
     rows = []
     short = []
     moved = []
+    held = []
     for d in demand.steps():
         e_s_rx = sensor.read_e_s_j(d.step, plant.e_s_j, e_cap)
         e_s = controller_e_s_j(e_s_rx, model.battery.soe(e_s_rx), e_cap, e_cap_ctrl)
-        cmd = strategy.step(d, e_s)
+        cmd = strategy.step(d, e_s, plant.engine)
         s = plant.step(d, cmd.engine_on, cmd.p_em_w, cmd.p_em1_w, cmd.p_em2_w)
         f = s.flow
         short.append(s.shortfall_w)
         moved.append(s.moved_w)
+        held.append(s.engine_held)
         rows.append(
             (
                 d.step,
@@ -81,6 +83,7 @@ def simulate(
     v = model.vehicle
     signals["p_short_w"] = np.array(short, dtype=np.float64)
     signals["p_moved_w"] = np.array(moved, dtype=np.float64)
+    signals["engine_held"] = np.array(held, dtype=np.float64)
     signals["v_short_mps"] = speed_deficit_mps(
         signals["p_short_w"],
         signals["v_mps"],
@@ -95,5 +98,5 @@ def simulate(
         plant.e_s0_j,
         v.engine.fuel_density_gpl,
         signals,
-        dict(extra or {}),
+        {"engine_min_time_breaks": plant.broken_steps, **(extra or {})},
     )
