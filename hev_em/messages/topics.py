@@ -50,6 +50,9 @@ class Topic:
 HEV_DEPTH = 100
 HEV_OFFERED = Qos("reliable", "transient_local", HEV_DEPTH)
 HEV_REQUESTED = Qos("reliable", "volatile", HEV_DEPTH)
+#: Depth of the recorder's subscriptions: a logger lagging a second behind a 1 kHz graph
+#: (a loaded machine) must not lose what its reliable reader already acknowledged.
+RECORDER_DEPTH = 1000
 CLOCK_QOS = Qos("best_effort", "volatile", 1)
 DIAGNOSTICS_QOS = Qos("reliable", "volatile", 10)
 

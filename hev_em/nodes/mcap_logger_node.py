@@ -161,7 +161,9 @@ class McapLoggerNode(Node):
             for topic in wanted:
                 t = topics.GRAPH[topic]
                 cb = self._callback(topic, t.type, topics.qos_profile(t.offered), t.sim_stamped)
-                topics.subscription(self, topic, cb, self.incidents, raw=True)
+                topics.subscription(
+                    self, topic, cb, self.incidents, raw=True, depth=topics.RECORDER_DEPTH
+                )
             # rclpy can miss waking the executor when a signal shuts the context down (SIGTERM
             # to an idle logger hung in about 1 of 12 tries, until a message came); a no-op
             # timer makes the wait return, and the shutdown be seen, within _WAKE_S.

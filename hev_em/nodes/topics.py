@@ -10,6 +10,7 @@ and routes incompatible-QoS events to a node's QosIncidents (logged, and an ERRO
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 from typing import Any
 
@@ -35,6 +36,7 @@ from hev_em.messages.topics import (
     GRAPH,
     HEV_DEPTH,
     PLANT_STATE,
+    RECORDER_DEPTH,
     Qos,
     clock_remap,
     find_recorded,
@@ -56,6 +58,7 @@ __all__ = [
     "HEV_QOS",
     "HEV_SUB_QOS",
     "PLANT_STATE",
+    "RECORDER_DEPTH",
     "QosIncidents",
     "clock_remap",
     "find_recorded",
@@ -185,10 +188,13 @@ def subscription(
     incidents: QosIncidents | None = None,
     *,
     raw: bool = False,
+    depth: int | None = None,
 ) -> Any:
     """A subscription to a graph topic with the table's type and requested QoS
-    (overridable); its incompatible-QoS events go to `incidents`."""
+    (overridable; `depth` instead of the table's, e.g. a recorder's deeper queue); its
+    incompatible-QoS events go to `incidents`."""
     t = GRAPH[topic]
+    requested = t.requested if depth is None else dataclasses.replace(t.requested, depth=depth)
     fq = node.resolve_topic_name(topic)
     events = SubscriptionEventCallbacks(
         incompatible_qos=incidents.callback("subscription", fq) if incidents else None
@@ -198,7 +204,7 @@ def subscription(
             message_class(t.type),
             topic,
             callback,
-            qos_profile(t.requested),
+            qos_profile(requested),
             raw=raw,
             event_callbacks=events,
             qos_overriding_options=_OVERRIDES,
