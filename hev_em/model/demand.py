@@ -130,16 +130,19 @@ def demand_series(vehicle: VehicleParams, cycle: Cycle) -> DemandSeries:
         down = [u - tr.downshift_gap_kmh for u in up]
         gear = shift_schedule(cycle.speed_mps, upshift_kmh=up, downshift_kmh=down)[:-1]
     force = road_load.tractive_force_n(ch, v, a, grade)
-    p_d = road_load.drive_power_w(force, v)
+    p_wheel = road_load.drive_power_w(force, v)
     moving = v > 0.0
     if cycle.gear is None:
-        gear = kickdown(vehicle, gear, v, p_d)
+        gear = kickdown(vehicle, gear, v, gearbox.clutch_side_w(tr, p_wheel))
     # Propulsion in neutral is impossible: a schedule that says so means first gear.
-    gear = np.where((gear == 0) & moving & (p_d > 0.0), 1, gear)
+    gear = np.where((gear == 0) & moving & (p_wheel > 0.0), 1, gear)
     gear = np.where(moving, gear, 0)
     ratio = gearbox.gear_ratio(tr, gear)
     omega_d = gearbox.drivetrain_speed_radps(tr, ch.wheel_radius_m, ratio, v)
     tau_d = gearbox.drivetrain_torque_nm(tr, ch.wheel_radius_m, ratio, force)
+    # Through the gearbox (in gear) the clutch sees the wheel power with its losses (I5);
+    # in neutral the wheels' power goes to the brakes alone.
+    p_d = np.where(ratio > 0.0, gearbox.clutch_side_w(tr, p_wheel), p_wheel)
     idle = vehicle.engine.idle_speed_radps
     omega_ice = np.maximum(omega_d, idle)
     slipping = (gear > 0) & (omega_d < idle)

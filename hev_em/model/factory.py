@@ -7,8 +7,12 @@ from hev_em.model.topology import Topology
 
 
 def make_topology(vehicle: VehicleParams) -> Topology:
-    """ParallelHybrid ('parallel'), SeriesHybrid ('series') or PowerSplitHybrid
-    ('series_parallel')."""
+    """ParallelHybrid ('parallel', layout p1; ParallelP2Hybrid for p2), SeriesHybrid
+    ('series') or PowerSplitHybrid ('series_parallel')."""
+    if vehicle.topology == "parallel" and vehicle.layout == "p2":
+        from hev_em.model.p2_layout import ParallelP2Hybrid
+
+        return ParallelP2Hybrid(vehicle)
     if vehicle.topology == "parallel":
         from hev_em.model.parallel_hybrid import ParallelHybrid
 

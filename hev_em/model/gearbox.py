@@ -1,4 +1,4 @@
-"""Manual gearbox and clutch of the P-HEV: eq. (11)-(12).
+"""Manual gearbox and clutch of the P-HEV: eq. (11)-(12), and its losses (I5)-(I6).
 
 The clutch sits between the power split and the drive train (paper, sec.
 VI). It is open at standstill and in neutral (engine at idle), slips at
@@ -31,9 +31,19 @@ def drivetrain_speed_radps(
     return trans.final_drive / wheel_radius_m * ratio * speed_mps
 
 
+def clutch_side_w(trans: TransmissionParams, p_wheel_w: FloatArray) -> FloatArray:
+    """Power at the clutch for a wheel power, gearbox and final drive of efficiency eta_t
+    in both directions (docs/idealisations.md (I5)): P_w / eta_t driving, P_w * eta_t
+    braking. eta_t = 1 (the paper's lossless gearbox) returns P_w itself."""
+    eta = trans.efficiency
+    return np.where(p_wheel_w > 0.0, p_wheel_w / eta, p_wheel_w * eta)
+
+
 def drivetrain_torque_nm(
     trans: TransmissionParams, wheel_radius_m: float, ratio: FloatArray, force_n: FloatArray
 ) -> FloatArray:
-    """tau_d = (w_r / f_r) * F_w / g_r, eq. (12); zero in neutral."""
+    """tau_d = (w_r / f_r) * F_w / g_r, eq. (12), at the clutch: with the losses of
+    clutch_side_w (I6); zero in neutral."""
     safe = np.where(ratio > 0.0, ratio, 1.0)
-    return np.where(ratio > 0.0, wheel_radius_m / trans.final_drive * force_n / safe, 0.0)
+    tau_wheel_side = wheel_radius_m / trans.final_drive * force_n / safe
+    return np.where(ratio > 0.0, clutch_side_w(trans, tau_wheel_side), 0.0)

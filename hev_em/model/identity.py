@@ -16,7 +16,13 @@ import json
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from hev_em.model.params import ConfigError, VehicleParams, vehicle_from_dict
+from hev_em.model.params import (
+    ConfigError,
+    EngineParams,
+    TransmissionParams,
+    VehicleParams,
+    vehicle_from_dict,
+)
 
 #: Name of the MCAP metadata record (and prefix of metadata.yaml's custom_data keys).
 METADATA_NAME = "hev_em.vehicle"
@@ -26,9 +32,27 @@ FORMAT = "1"
 SHORT = 12
 
 
+#: Keys added after the first recordings, left out of the canonical form while they hold
+#: their default (the paper's idealisation), so a vehicle that does not use them keeps the
+#: identity it was recorded with (docs/idealisations.md): (section or "", key, default).
+OMITTED_AT_DEFAULT: tuple[tuple[str, str, object], ...] = (
+    ("", "layout", VehicleParams.model_fields["layout"].default),
+    ("engine", "drag_when_off", EngineParams.model_fields["drag_when_off"].default),
+    ("transmission", "efficiency", TransmissionParams.model_fields["efficiency"].default),
+)
+
+
+def _omit_defaults(data: dict[str, object]) -> None:
+    for section, key, default in OMITTED_AT_DEFAULT:
+        node = data.get(section) if section else data
+        if isinstance(node, dict) and key in node and node[key] == default:
+            del node[key]
+
+
 def canonical_json(vehicle: VehicleParams) -> str:
     """The vehicle's parameters as canonical JSON: what the hash is taken over."""
     data = vehicle.model_dump(mode="json")
+    _omit_defaults(data)
     return json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 

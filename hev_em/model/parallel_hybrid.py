@@ -8,14 +8,19 @@ drive train (paper, sec. VI). Power the drive train draws at the split:
 * engine running, clutch open (neutral, standstill, braking below idle): 0;
 * braking with the clutch closed: only the share r_b of P_d (front axle) can
   reach the crankshaft, the friction brakes take the rest;
-* engine off (MO, R): the ISG drives or brakes through the closed clutch
-  (engine drag while off is not modelled, as in the paper).
+* engine off (MO, R): the ISG drives or brakes through the closed clutch, the
+  engine turning with it; its drag -P_m1 loads the crank only with
+  `engine.drag_when_off` (the paper neglects it; docs/idealisations.md (I1)-(I4)).
 
 With the engine on, P_m = P_split + P_em of eq. (14); below the fuel cut-off
-P_m1 the engine absorbs only its drag and the friction brakes the excess.
+P_m1 the engine absorbs only its drag and the friction brakes the excess. How
+P_m and the slip follow from P_em in a tick is a Coupling, so that another
+layout (hev_em.model.p2_layout) changes only that.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 from hev_em.model.battery import Battery
 from hev_em.model.demand import Demand
@@ -31,6 +36,27 @@ from hev_em.model.topology import (
 )
 
 
+@dataclass(frozen=True, slots=True)
+class Coupling:
+    """Engine on, one tick: P_m = base_w + gain * P_em (before the drag floor P_m1), the
+    clutch slip p_slip = slip_base_w + slip_gain * P_em, and the P_em the layout allows
+    (before the MG's own bounds (39)). P1: gain 1, eq. (14)."""
+
+    base_w: float
+    gain: float
+    p_em_lo_w: float
+    p_em_hi_w: float
+    slip_base_w: float = 0.0
+    slip_gain: float = 0.0
+
+    def p_m_w(self, p_em_w: float) -> float:
+        return self.base_w + self.gain * p_em_w
+
+    def p_em_at_w(self, p_m_w: float) -> float | None:
+        """The P_em that puts the engine at P_m; None if P_m does not depend on P_em."""
+        return (p_m_w - self.base_w) / self.gain if self.gain > 0.0 else None
+
+
 class ParallelHybrid:
     """P-HEV topology; every other module (law, plant, DP) calls into this one."""
 
@@ -40,6 +66,7 @@ class ParallelHybrid:
         self.mg = MotorGenerator.from_params(vehicle.motor_generator)
         self.battery = Battery.from_params(vehicle.battery)
         self.r_b = vehicle.chassis.r_b if r_b is None else r_b
+        self.drag_when_off = vehicle.engine.drag_when_off
 
     # -- the drive train ---------------------------------------------------------
     def split_power_w(self, d: Demand, engine_on: bool) -> float:
@@ -63,6 +90,24 @@ class ParallelHybrid:
         """The fuel map (33) at the speed the ICE runs at in this step."""
         return self.fuel_map.line_at(d.omega_ice_radps)
 
+    def coupling(self, d: Demand, line: FuelLine) -> Coupling:
+        """P1, engine on: P_m = P_split + P_em (14). The engine cannot exceed full load; it
+        may be motored down to its drag P_m1, and while braking the MG may not motor."""
+        p_split = self.split_power_w(d, True)
+        lo = min(line.p_m1_w - p_split, 0.0)
+        return Coupling(p_split, 1.0, lo, line.p_max_w - p_split, self.slip_power_w(d, True))
+
+    def drag_off_w(self, d: Demand) -> float:
+        """Drag power of the engine while off but turning with the closed clutch (I1):
+        T_drag(omega_d) * omega_d, T_drag = -P_m1 / omega from the map (33), held at the
+        map's end torques outside it; 0 unless `engine.drag_when_off`, in neutral or at rest."""
+        if not self.drag_when_off or d.gear == 0 or d.omega_d_radps <= 0.0:
+            return 0.0
+        w_lo, w_hi = self.fuel_map.speed_range_radps
+        w_map = min(max(d.omega_d_radps, w_lo), w_hi)
+        tau_drag = -self.fuel_map.line_at(w_map).p_m1_w / w_map
+        return tau_drag * d.omega_d_radps
+
     # -- the electric path, P_s <-> P_em -------------------------------------------
     def p_em_from_p_s(self, p_s_w: float, p_l_w: float) -> float:
         """Chain (24), (28), (7): internal battery power to MG mechanical power."""
@@ -80,25 +125,24 @@ class ParallelHybrid:
         hi = min(hi, self.p_s_from_p_em(self.mg.p_em_max_w, d.p_l_w))
         return lo, hi
 
-    def p_em_limits_engine_on(
-        self, d: Demand, p_split_w: float, line: FuelLine
-    ) -> tuple[float, float]:
-        """P_em bounds with the engine running: MG (39) and ICE (38).
-
-        The engine cannot exceed full load; it may be motored down to its drag
-        P_m1, and while braking the MG may not motor at all.
-        """
-        lo = max(self.mg.p_em_min_w, min(line.p_m1_w - p_split_w, 0.0))
-        hi = min(self.mg.p_em_max_w, line.p_max_w - p_split_w)
-        return lo, hi
+    def p_em_limits_engine_on(self, c: Coupling) -> tuple[float, float]:
+        """P_em bounds with the engine running: MG (39) and the layout's, ICE (38)."""
+        return max(self.mg.p_em_min_w, c.p_em_lo_w), min(self.mg.p_em_max_w, c.p_em_hi_w)
 
     def p_em_interval_engine_off(self, d: Demand) -> tuple[float, float]:
         """P_em the MG must take with the engine off: -P_d when driving, a
-        share up to r_b of braking (eq. (56)); the rest goes to the brakes."""
+        share up to r_b of braking (eq. (56)); the rest goes to the brakes. With the
+        drag D (I2)-(I3): -(P_d + D) driving; braking, the front share first carries D."""
         p_split = self.split_power_w(d, engine_on=False)
+        drag = self.drag_off_w(d)
+        if drag == 0.0:
+            if p_split >= 0.0:
+                return -p_split, -p_split
+            return 0.0, -p_split
         if p_split >= 0.0:
-            return -p_split, -p_split
-        return 0.0, -p_split
+            return -(p_split + drag), -(p_split + drag)
+        lo = min(0.0, -d.p_d_w - drag)  # the brakes never drive: the MG motors what is missing
+        return lo, max(lo, -p_split - drag)
 
     # -- physics of a command --------------------------------------------------------
     def flow(self, d: Demand, engine_on: bool, p_em_w: float) -> PowerFlow:
@@ -108,13 +152,14 @@ class ParallelHybrid:
         p_s = self.battery.internal_from_terminal(p_b)
         if engine_on:
             line = self.engine_line(d)
-            p_split = self.split_power_w(d, True)
-            p_m = max(line.p_m1_w, p_split + p_em_w)  # eq. (14), drag floor
+            c = self.coupling(d, line)
+            p_m = max(line.p_m1_w, c.p_m_w(p_em_w))  # eq. (14), drag floor
             fuel = line.fuel_rate_gps(p_m)
             omega = d.omega_ice_radps
-        else:
-            p_m, fuel, omega = 0.0, 0.0, 0.0
-        p_slip = self.slip_power_w(d, engine_on)
+            p_slip = c.slip_base_w + c.slip_gain * p_em_w if c.slip_gain else c.slip_base_w
+        else:  # the crank absorbs the drag (I1) while it turns, 0 without it
+            drag = self.drag_off_w(d)
+            p_m, fuel, omega, p_slip = (-drag if drag else 0.0), 0.0, 0.0, 0.0
         p_brake = p_m - d.p_d_w - p_em_w - p_slip
         return PowerFlow(engine_on, omega, p_m, p_em_w, p_e, p_b, p_s, p_brake, p_slip, fuel)
 
@@ -126,8 +171,7 @@ class ParallelHybrid:
         lo = self.p_em_from_p_s(lo_s, d.p_l_w)
         hi = self.p_em_from_p_s(hi_s, d.p_l_w)
         if engine_on:
-            line = self.engine_line(d)
-            e_lo, e_hi = self.p_em_limits_engine_on(d, self.split_power_w(d, True), line)
+            e_lo, e_hi = self.p_em_limits_engine_on(self.coupling(d, self.engine_line(d)))
         else:
             e_lo, e_hi = self.p_em_interval_engine_off(d)
         lo, hi = max(lo, e_lo), min(hi, e_hi)
@@ -190,17 +234,17 @@ class ParallelEngineOn:
     """phi(P_s) of one tick (EngineOnTick): the fuel line (33) at the tick's engine speed,
     P_m = P_split + P_em (14), P_em from P_s through (24), (28), (7)."""
 
-    __slots__ = ("_m", "_d", "line", "p_split_w")
+    __slots__ = ("_m", "_d", "line", "coupling")
 
     def __init__(self, model: ParallelHybrid, d: Demand) -> None:
         self._m, self._d = model, d
         self.line = model.engine_line(d)
-        self.p_split_w = model.split_power_w(d, True)
+        self.coupling = model.coupling(d, self.line)
 
     def limits_w(self, e_s_j: float) -> tuple[float, float] | None:
         m, d = self._m, self._d
         lo_s, hi_s = m.p_s_battery_limits_w(d, e_s_j)
-        em_lo, em_hi = m.p_em_limits_engine_on(d, self.p_split_w, self.line)
+        em_lo, em_hi = m.p_em_limits_engine_on(self.coupling)
         lo = max(lo_s, m.p_s_from_p_em(em_lo, d.p_l_w))
         hi = min(hi_s, m.p_s_from_p_em(em_hi, d.p_l_w))
         if lo > hi + BOUND_TOL_W:
@@ -208,18 +252,28 @@ class ParallelEngineOn:
         return lo, max(lo, hi)
 
     def kinks_w(self) -> tuple[float, ...]:
-        m, d, line, p_split = self._m, self._d, self.line, self.p_split_w
-        return (
+        m, d, line, c = self._m, self._d, self.line, self.coupling
+        fixed = (
             0.0,  # battery, eq. (24)
             m.battery.internal_from_terminal(-d.p_l_w),  # P_e = 0, eq. (7)
-            m.p_s_from_p_em(line.p_m1_w - p_split, d.p_l_w),  # fuel cut-off, eq. (33)
-            m.p_s_from_p_em(line.p_m2_w - p_split, d.p_l_w),  # enrichment, eq. (33)
+        )
+        em_m1, em_m2 = c.p_em_at_w(line.p_m1_w), c.p_em_at_w(line.p_m2_w)
+        if em_m1 is None or em_m2 is None:  # P_m does not depend on P_em: no engine kinks
+            return fixed
+        return (
+            *fixed,
+            m.p_s_from_p_em(em_m1, d.p_l_w),  # fuel cut-off, eq. (33)
+            m.p_s_from_p_em(em_m2, d.p_l_w),  # enrichment, eq. (33)
         )
 
     def fuel_gps(self, p_s_w: float) -> float:
         line = self.line
         p_em = self._m.p_em_from_p_s(p_s_w, self._d.p_l_w)
-        return line.fuel_rate_gps(max(line.p_m1_w, self.p_split_w + p_em))
+        return line.fuel_rate_gps(max(line.p_m1_w, self.coupling.p_m_w(p_em)))
 
     def zero_fuel_limit_w(self) -> float:
-        return self._m.p_s_from_p_em(self.line.p_m1_w - self.p_split_w, self._d.p_l_w)
+        em = self.coupling.p_em_at_w(self.line.p_m1_w)
+        if em is None:  # P_m whatever the MG does: zero fuel nowhere or everywhere
+            burns = self.line.fuel_rate_gps(max(self.line.p_m1_w, self.coupling.base_w)) > 0.0
+            return float("-inf") if burns else float("inf")
+        return self._m.p_s_from_p_em(em, self._d.p_l_w)

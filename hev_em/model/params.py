@@ -44,6 +44,9 @@ class TransmissionParams(_Strict):
     gear_ratios: list[float] = Field(min_length=1, max_length=10)  # g_r(gear), gear 1 first
     upshift_kmh: list[float] = Field(default_factory=list)  # speed rule when a cycle has no gears
     downshift_gap_kmh: float = Field(default=5.0, ge=0.0, lt=50.0)
+    # Gearbox and final drive together, both directions (docs/idealisations.md (I5)-(I6));
+    # 1.0 = lossless, the paper's idealisation.
+    efficiency: float = Field(default=1.0, gt=0.0, le=1.0)
 
     @model_validator(mode="after")
     def _check(self) -> TransmissionParams:
@@ -74,6 +77,9 @@ class EngineParams(_Strict):
     alpha2_hf: list[float]  # alpha_2 * h_f, slope above P_m2 (enrichment)
     p_m2_fraction: list[float]  # P_m2 as a fraction of P_max(omega)
     torque_max_nm: list[float]  # full-load torque curve
+    # The drag torque -P_m1/omega loads the crank while the engine is off but turning with
+    # the wheels (P1 layout; docs/idealisations.md (I1)-(I4)); False = neglected, the paper's.
+    drag_when_off: bool = False
 
     @model_validator(mode="after")
     def _check(self) -> EngineParams:
@@ -206,6 +212,9 @@ class VehicleParams(_Strict):
     generator: MotorGeneratorParams | None = None  # S-HEV generator (motor_generator drives)
     mg2: MotorGeneratorParams | None = None  # S/P-HEV MG2 (motor_generator is MG1)
     planetary: PlanetaryParams | None = None  # S/P-HEV
+    # Parallel topology: p1 = ISG on the crank, the clutch after it (the paper's); p2 = a
+    # clutch between engine and MG, the MG on the gearbox input (docs/idealisations.md).
+    layout: Literal["p1", "p2"] = "p1"
 
     @model_validator(mode="after")
     def _check_topology(self) -> VehicleParams:
@@ -218,6 +227,21 @@ class VehicleParams(_Strict):
         if missing:
             raise ValueError(f"topology '{self.topology}' needs the section(s) {missing}")
         return self
+
+
+def _check_layout(params: VehicleParams, source: str) -> None:
+    """The layout keys that only some drive trains have (one line naming the key)."""
+    if params.layout != "p1" and params.topology != "parallel":
+        raise ConfigError(
+            f"{source}: key 'layout': '{params.layout}' is a parallel layout, "
+            f"but the topology is '{params.topology}'"
+        )
+    if params.engine.drag_when_off and (params.topology, params.layout) != ("parallel", "p1"):
+        where = f"layout '{params.layout}'" if params.topology == "parallel" else params.topology
+        raise ConfigError(
+            f"{source}: key 'engine.drag_when_off': the {where} drive train has no machine on "
+            "the crank that turns the engine while it is off (only the parallel p1 layout)"
+        )
 
 
 def _format_error(source: str, err: ValidationError) -> str:
@@ -238,6 +262,7 @@ def vehicle_from_dict(data: Any, source: str = "<dict>") -> VehicleParams:
     except ValidationError as err:
         raise ConfigError(_format_error(source, err)) from None
     _check_finite(params, source)
+    _check_layout(params, source)
     return params
 
 

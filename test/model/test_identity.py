@@ -36,7 +36,32 @@ def test_metadata_rebuilds_the_exact_vehicle(config: str) -> None:
     assert data["name"] == v.name and data["source"] == f"config/{config}"
     back, ident = identity.from_metadata(data, "rec.mcap")
     assert back == v and ident == VehicleIdentity.of(v)
-    assert json.loads(data["params_json"]) == v.model_dump(mode="json")
+    full = v.model_dump(mode="json")  # all of it but the later keys at their defaults
+    for section, key, _ in identity.OMITTED_AT_DEFAULT:
+        (full[section] if section else full).pop(key)
+    assert json.loads(data["params_json"]) == full
+
+
+def test_the_idealisation_switches_keep_old_identities_until_used() -> None:
+    """At the paper's idealisations a vehicle keeps the identity it was recorded with (the
+    bundled recording's); each switch turned on is another vehicle."""
+    from hev_em.bag import BagReader
+
+    v = load_vehicle(default_vehicle_path())
+    rec = BagReader(CONFIG.parent / "bags" / "nedc_closed_loop.mcap").mcap_metadata()
+    assert rec[identity.METADATA_NAME]["sha256"] == VehicleIdentity.of(v).sha256
+    data = yaml.safe_load(default_vehicle_path().read_text())
+    seen = {VehicleIdentity.of(v).sha256}
+    for section, key, value in (
+        ("", "layout", "p2"),
+        ("engine", "drag_when_off", True),
+        ("transmission", "efficiency", 0.98),
+    ):
+        changed = json.loads(json.dumps(data))
+        (changed[section] if section else changed)[key] = value
+        seen.add(VehicleIdentity.of(vehicle_from_dict(changed)).sha256)
+        assert VehicleIdentity.of(vehicle_from_dict(changed)).params_json.count(key) == 1
+    assert len(seen) == 4
 
 
 def test_a_damaged_record_is_a_config_error() -> None:

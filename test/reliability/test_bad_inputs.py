@@ -210,9 +210,11 @@ def test_compare_refuses_a_bad_recording(
 
 
 # -- vehicle files ----------------------------------------------------------------------------
-def _vehicle(mutate: Callable[[dict[str, Any]], Any]) -> Callable[[Path], Path]:
+def _vehicle(
+    mutate: Callable[[dict[str, Any]], Any], base: Path | None = None
+) -> Callable[[Path], Path]:
     def make(path: Path) -> Path:
-        data = yaml.safe_load(default_vehicle_path().read_text(encoding="utf-8"))
+        data = yaml.safe_load((base or default_vehicle_path()).read_text(encoding="utf-8"))
         mutate(data)
         path.write_text(yaml.safe_dump(data), encoding="utf-8")
         return path
@@ -228,6 +230,38 @@ BAD_VEHICLES: list[tuple[str, Callable[[Path], Path], str]] = [
     ("mass-text", _vehicle(lambda d: d["chassis"].__setitem__("mass_kg", "heavy")), "mass_kg"),
     ("nan-gain", _vehicle(lambda d: d["strategy"].__setitem__("k_p_gpj", math.nan)), "k_p_gpj"),
     ("unknown-key", _vehicle(lambda d: d.__setitem__("colour", "red")), "colour"),
+    # The switches beyond the paper's idealisations (docs/idealisations.md).
+    ("layout-p3", _vehicle(lambda d: d.__setitem__("layout", "p3")), "'layout'"),
+    (
+        "efficiency-0",
+        _vehicle(lambda d: d["transmission"].__setitem__("efficiency", 0.0)),
+        "transmission.efficiency",
+    ),
+    (
+        "efficiency-above-1",
+        _vehicle(lambda d: d["transmission"].__setitem__("efficiency", 1.02)),
+        "transmission.efficiency",
+    ),
+    (
+        "drag-on-p2",
+        _vehicle(lambda d: d.update(layout="p2", engine={**d["engine"], "drag_when_off": True})),
+        "engine.drag_when_off",
+    ),
+    (
+        "drag-on-power-split",
+        _vehicle(
+            lambda d: d["engine"].__setitem__("drag_when_off", True),
+            default_vehicle_path().parent / "sp_hev.yaml",
+        ),
+        "engine.drag_when_off",
+    ),
+    (
+        "layout-on-series",
+        _vehicle(
+            lambda d: d.__setitem__("layout", "p2"), default_vehicle_path().parent / "s_hev.yaml"
+        ),
+        "'layout'",
+    ),
     ("not-yaml", lambda p: _write(p, b"battery: [1, 2\n"), "not valid YAML"),
     ("a-list", lambda p: _write(p, b"- 1\n- 2\n"), "mapping"),
 ]

@@ -41,20 +41,33 @@ def within_bounds(
     assert f.p_slip_w >= 0.0
     if not beyond_the_drive_train(car, model, d):
         assert f.p_brake_w >= -TOL  # brakes only dissipate
-    if not engine_on:
-        assert f.fuel_rate_gps == 0.0 and f.p_m_w == 0.0 and f.p_em1_w == 0.0
+    if not engine_on:  # no fuel; the crank only absorbs (a P1 engine's drag, (I1))
+        assert f.fuel_rate_gps == 0.0 and f.p_m_w <= 0.0 and f.p_em1_w == 0.0
     CAR_BOUNDS[car](model, d, engine_on, f)
 
 
 def _p_hev(m: Any, d: Demand, engine_on: bool, f: PowerFlow) -> None:
+    """P1 and P2 (hev_em.model.p2_layout)."""
     mg, bat = m.mg, m.battery
+    p2 = m.vehicle.layout == "p2"
     assert mg.p_em_min_w - TOL <= f.p_em_w <= mg.p_em_max_w + TOL  # (39)
+    if p2 and d.gear == 0:  # (P5): the MG stands with the gearbox input
+        assert abs(f.p_em_w) <= BOUND_TOL_W
     if engine_on:
         assert f.p_m_w <= m.engine_line(d).p_max_w + TOL  # (38)
-    elif d.p_d_w > 0.0:
-        # (54): the motor can deliver P_d and the battery can feed the motor plus P_L.
-        assert d.p_d_w <= -mg.p_em_min_w + TOL
-        assert -d.p_d_w / mg.eta_mm - d.p_l_w >= bat.p_b_min_w - TOL
+        if p2 and d.clutch_slipping:  # (P3)-(P4): K0 passes torque only to the slower side
+            assert f.p_m_w >= -TOL
+        return
+    drag = m.drag_off_w(d)  # (I1): the engine turns with the crank, 0 on P2 (P2)
+    assert f.p_m_w == pytest.approx(-drag, abs=1e-9)
+    if p2 or d.gear == 0 or not m.vehicle.engine.drag_when_off:
+        assert drag == 0.0
+    else:
+        assert drag > 0.0
+    if d.p_d_w > 0.0:
+        # (54), (I2): the motor delivers P_d and the drag; the battery feeds it and P_L.
+        assert d.p_d_w + drag <= -mg.p_em_min_w + TOL
+        assert -(d.p_d_w + drag) / mg.eta_mm - d.p_l_w >= bat.p_b_min_w - TOL
 
 
 def _s_hev(m: Any, d: Demand, engine_on: bool, f: PowerFlow) -> None:
@@ -86,6 +99,8 @@ def _sp_hev(m: Any, d: Demand, engine_on: bool, f: PowerFlow) -> None:
 
 CAR_BOUNDS: dict[str, Callable[[Any, Demand, bool, PowerFlow], None]] = {
     "p_hev": _p_hev,
+    "p1_losses": _p_hev,
+    "p2_hev": _p_hev,
     "s_hev": _s_hev,
     "sp_hev": _sp_hev,
 }

@@ -5,13 +5,20 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from topologies.cases import CS_BAND, CYCLES, Profile, car_model, car_run
+from topologies.cases import CS_BAND, CYCLES, Profile, car_demand, car_model, car_run
 
 
 def test_baseline_is_battery_idle_and_in_a_plausible_band(car: str, profile: Profile) -> None:
-    s = car_run(car, "nedc", "baseline").summary()
-    assert s["soe_end"] == car_model(car).vehicle.strategy.soe_ref
-    assert s["time_per_mode_s"]["BL"] == 1180.0
+    r = car_run(car, "nedc", "baseline")
+    s = r.summary()
+    soe_ref = car_model(car).vehicle.strategy.soe_ref
+    if profile.baseline_idle:
+        assert s["soe_end"] == soe_ref
+        assert s["time_per_mode_s"]["BL"] == 1180.0
+    else:  # P2 at rest (P5): the MG stands, the battery feeds P_L, elsewhere it is idle
+        at_rest = car_demand(car, "nedc").gear == 0
+        assert np.all(r["p_em_w"][at_rest] == 0.0) and np.all(r["p_s_w"][at_rest] < 0.0)
+        assert np.all(r["p_s_w"][~at_rest] == 0.0) and s["soe_end"] < soe_ref
     lo, hi = profile.baseline_l_per_100km  # engine always on, no recovery
     assert lo <= s["fuel_l_per_100km"] <= hi
 
@@ -21,7 +28,7 @@ def test_pi_lambda_is_charge_sustaining(car: str, profile: Profile, cycle: str) 
     r = car_run(car, cycle, "ecms-pi")
     s = r.summary()
     soe_ref = car_model(car).vehicle.strategy.soe_ref
-    assert abs(s["soe_end"] - soe_ref) <= CS_BAND, s["soe_end"]
+    assert abs(s["soe_end"] - soe_ref) <= profile.cs_band, s["soe_end"]
     assert np.max(np.abs(r["soe"] - soe_ref)) <= profile.pi_wander  # it wanders, near SOE_ref
     assert s["fallback_steps"] == 0 and s["clamped_steps"] == 0
 
@@ -29,7 +36,9 @@ def test_pi_lambda_is_charge_sustaining(car: str, profile: Profile, cycle: str) 
 #: ecms-api's end-SOE band per car on the two in-sample cycles below, as tuned
 #: (bench/results/tune_lambda_round2.md): the P-HEV misses 0.02 on NEDC (0.023), a limit
 #: stated in docs/lambda_adaptation.md; the others hold CS_BAND.
-API_BAND = {"p_hev": 0.025, "s_hev": CS_BAND, "sp_hev": CS_BAND}
+#: The cars beyond the idealisations share the paper car's setting, not tuned for them:
+#: measured 0.021-0.025 off.
+API_BAND = {"p_hev": 0.025, "s_hev": CS_BAND, "sp_hev": CS_BAND, "p1_losses": 0.03, "p2_hev": 0.03}
 
 
 @pytest.mark.parametrize("cycle", ["nedc", "udds"])

@@ -1,9 +1,10 @@
-"""DP as the benchmark of the online law on the two-MG cars over NEDC, WLTC 3b and FTP-75
-(the P-HEV's, with its grid convergence, is test/dp/test_dp_nedc.py).
+"""DP as the benchmark of the online law on the two-MG cars and the P-HEV's variants beyond
+the idealisations over NEDC, WLTC 3b and FTP-75 (the paper P-HEV's, with its grid
+convergence, is test/dp/test_dp_nedc.py).
 
 The DP ends at SOE_ref without a clamp or fallback; Sim3 (constant lambda ending at SOE_ref)
 is within the car's band of the DP either way, SOE-corrected with Sim3's lambda; the DP saves
-more than 15 % against the baseline.
+more than 15 % against the baseline (5 % with the engine's drag while off).
 """
 
 from __future__ import annotations
@@ -28,12 +29,19 @@ class Band:
     pi: tuple[float, float] | None
     #: The DP's physical run at most this fraction above its own value (phi's hull gap).
     hull_gap: float | None
+    #: The DP saves at least this share against the baseline.
+    min_saving: float = 0.15
 
 
 BANDS = {
     "s_hev": Band(sim3=0.002, pi=None, hull_gap=None),
     # The law is exact on phi's vertices; the DP lands between them and pays the hull gap.
     "sp_hev": Band(sim3=0.005, pi=(0.005, 0.02), hull_gap=0.005),
+    # Beyond the idealisations (drag while off, a lossy gearbox; the P2 layout): the law
+    # stays exact, so Sim3 meets the DP as on the paper's car (NEDC's P2: bang-bang +0.3 %).
+    # With the drag, MO costs the drag too: the DP saves 9.8 % on NEDC (docs/idealisations.md).
+    "p1_losses": Band(sim3=0.002, pi=(0.001, 0.005), hull_gap=None, min_saving=0.05),
+    "p2_hev": Band(sim3=0.005, pi=(0.001, 0.01), hull_gap=None),
 }
 
 
@@ -60,4 +68,4 @@ def test_dp_is_the_benchmark_of_the_online_law(car: str, cycle: str) -> None:
         gap = pi.fuel_corrected_g(pi.lambda_mean_gpj) / dp_corr - 1.0
         assert -band.pi[0] <= gap <= band.pi[1]
     base = simulate(model, demand, make_strategy(model, "baseline")).fuel_g
-    assert dp_corr < 0.85 * base
+    assert dp_corr < (1.0 - band.min_saving) * base
