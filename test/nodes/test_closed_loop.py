@@ -102,20 +102,22 @@ def test_realtime_short_cycle_meets_every_deadline(
     assert plant.loop_wall_s >= 0.9 * demand.n_steps * 0.1  # it really paced itself
 
 
-@pytest.mark.parametrize("config", ["s_hev.yaml", "sp_hev.yaml"])
+@pytest.mark.parametrize("car", ["s_hev", "sp_hev", "p2_hev"])
 def test_lockstep_other_topologies_carry_both_mg_set_points(
-    rclpy_context: Any, executor: Any, config: str
+    rclpy_context: Any, executor: Any, car: str, tmp_path: Any
 ) -> None:
-    """S-HEV (generator + traction motor) and S/P-HEV (MG1 + MG2) over the real nodes on
-    NEDC: p_em1/p_em2 cross the messages unchanged and the loop equals simulate()."""
-    from pathlib import Path
+    """S-HEV (generator + traction motor), S/P-HEV (MG1 + MG2) and the P2 layout with a
+    lossy gearbox over the real nodes on NEDC: p_em1/p_em2 cross the messages unchanged and
+    the loop equals simulate()."""
+    import yaml
+    from topologies.cases import PROFILES, profile_vehicle
 
     from hev_em.model.factory import make_topology
-    from hev_em.model.params import load_vehicle
 
-    path = Path(__file__).resolve().parents[2] / "config" / config
+    vehicle = profile_vehicle(PROFILES[car])
+    path = tmp_path / f"{car}.yaml"  # the vehicle file the nodes load, overrides included
+    path.write_text(yaml.safe_dump(vehicle.model_dump(mode="json")), encoding="utf-8")
     plant = _run(rclpy_context, executor, {"vehicle": str(path)}, {"vehicle": str(path)}, 180.0)
-    vehicle = load_vehicle(path)
     model = make_topology(vehicle)
     offline = simulate(
         model, demand_series(vehicle, load_cycle("nedc")), make_strategy(model, "ecms-pi")
