@@ -20,7 +20,7 @@ layout (hev_em.model.p2_layout) changes only that.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from hev_em.model.battery import Battery
 from hev_em.model.demand import Demand
@@ -36,8 +36,7 @@ from hev_em.model.topology import (
 )
 
 
-@dataclass(frozen=True, slots=True)
-class Coupling:
+class Coupling(NamedTuple):
     """Engine on, one tick: P_m = base_w + gain * P_em (before the drag floor P_m1), the
     clutch slip p_slip = slip_base_w + slip_gain * P_em, and the P_em the layout allows
     (before the MG's own bounds (39)). P1: gain 1, eq. (14)."""
