@@ -5,11 +5,13 @@
 config/p_hev_midsize.yaml on NEDC, WLTC 3b and FTP-75: Sim1 (baseline), Sim4 (PI lambda
 (71)) and DP (Sim2, 0.005 % SOE grid, ending at SOE_ref) with the paper's idealisations,
 then `engine.drag_when_off`, `transmission.efficiency: 0.97` and both together on the P1
-layout, and the P2 layout without and with the gearbox losses (docs/idealisations.md).
+layout, and the P2 layout without and with the gearbox losses (docs/idealisations.md);
+then the vehicle file's engine start costs (docs/engine_starts.md) alone and with every
+switch of the P1 and the P2 car.
 Fuel in g; Sim1 of P2 and Sim4 are SOE-corrected with the run's mean lambda where they do
 not end at SOE_ref (Sim1 with Sim4's mean lambda). Savings are
-against the same variant's Sim1. Engine start costs are off (issue 13). Writes
-bench/results/idealisations.md.
+against the same variant's Sim1. The variants without "start costs" have free engine
+starts (hev_em.model.paper). Writes bench/results/idealisations.md.
 """
 
 from __future__ import annotations
@@ -24,6 +26,8 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "bench" / "results" / "idealisations.md"
 CYCLES = (("nedc", "NEDC"), ("wltc3b", "WLTC 3b"), ("ftp75", "FTP-75"))
 ETA_T = 0.97
+#: The vehicle file's engine start costs, kept (the other variants have free starts).
+STARTS = ("", "start_costs", True)
 #: (label, overrides as (section, key, value); "" = top level).
 VARIANTS: tuple[tuple[str, tuple[tuple[str, str, object], ...]], ...] = (
     ("P1, the paper's idealisations", ()),
@@ -38,16 +42,29 @@ VARIANTS: tuple[tuple[str, tuple[tuple[str, str, object], ...]], ...] = (
         f"P2 + gearbox efficiency {ETA_T}",
         (("", "layout", "p2"), ("transmission", "efficiency", ETA_T)),
     ),
+    ("P1 + start costs", (STARTS,)),
+    (
+        "P1 + drag, gearbox, start costs",
+        (("engine", "drag_when_off", True), ("transmission", "efficiency", ETA_T), STARTS),
+    ),
+    (
+        f"P2 + gearbox efficiency {ETA_T} + start costs",
+        (("", "layout", "p2"), ("transmission", "efficiency", ETA_T), STARTS),
+    ),
 )
 
 
 def vehicle(overrides: tuple[tuple[str, str, object], ...]):  # type: ignore[no-untyped-def]
-    from hev_em.model.params import default_vehicle_path, vehicle_from_dict
+    from hev_em.model.paper import paper_vehicle
+    from hev_em.model.params import vehicle_from_dict
+    from hev_em.share import default_vehicle_path
 
     data = copy.deepcopy(yaml.safe_load(default_vehicle_path().read_text(encoding="utf-8")))
     for section, key, value in overrides:
-        (data[section] if section else data)[key] = value
-    return vehicle_from_dict(data, "bench")
+        if (section, key, value) != STARTS:
+            (data[section] if section else data)[key] = value
+    v = vehicle_from_dict(data, "bench")
+    return v if STARTS in overrides else paper_vehicle(v)
 
 
 def main() -> None:
@@ -59,7 +76,7 @@ def main() -> None:
         "| DP saves | DP vs paper's DP |"
     )
     lines = [
-        "# What the idealisations are worth (P-HEV, engine start costs off)",
+        "# What the idealisations are worth (P-HEV)",
         "",
         "`python bench/bench_idealisations.py`. Fuel in g; Sim4 SOE-corrected with its mean",
         "lambda; Sim1 of P2 corrected with the same lambda (it cannot keep the battery",
