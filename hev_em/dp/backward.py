@@ -159,6 +159,35 @@ def reachable_ranges(moves: Sequence[Moves], n_nodes: int, i0: int) -> list[tupl
     return out
 
 
+@dataclass(frozen=True)
+class Setup:
+    """What both backward passes (hev_em.dp.backward, hev_em.dp.engine_dp) start from: the
+    moves of each stage, the reachable node ranges, the pad around V_{k+1}, SOE_ref's node
+    and the top node of the end window."""
+
+    moves: list[Moves]
+    reach: list[tuple[int, int]]
+    pad: int
+    i_ref: int
+    top: int
+
+
+def setup(stages: Sequence[Stage], grid: Grid, i0: int) -> Setup:
+    """The checked start of a backward pass (DpInfeasibleError: no such start or end)."""
+    if not 0 <= i0 < grid.n_valid(0):
+        raise DpInfeasibleError("the initial SOE is not a node inside the SOE window")
+    i_ref, top = grid.i_ref, grid.n_valid(len(stages))
+    if not 0 <= i_ref < top:
+        raise DpInfeasibleError("SOE_ref lies outside the SOE window")
+    moves = [
+        stage_moves(st, float(grid.offset[k + 1] - grid.offset[k]), grid.de_j)
+        for k, st in enumerate(stages)
+    ]
+    reach = reachable_ranges(moves, grid.n_nodes, i0)
+    span = max((max(-r[0], r[1]) for mv in moves if (r := mv.m_range) is not None), default=0)
+    return Setup(moves, reach, span + 1, i_ref, top)
+
+
 def solve_backward(
     stages: Sequence[Stage],
     grid: Grid,
@@ -170,19 +199,8 @@ def solve_backward(
     """Fill V_N .. V_0; terminal V_N = 0 at E_ref (or at every node >= E_ref), inf elsewhere."""
     n = len(stages)
     m_nodes = grid.n_nodes
-    if not 0 <= i0 < grid.n_valid(0):
-        raise DpInfeasibleError("the initial SOE is not a node inside the SOE window")
-    i_ref = grid.i_ref
-    top = grid.n_valid(n)
-    if not 0 <= i_ref < top:
-        raise DpInfeasibleError("SOE_ref lies outside the SOE window")
-    moves = [
-        stage_moves(st, float(grid.offset[k + 1] - grid.offset[k]), grid.de_j)
-        for k, st in enumerate(stages)
-    ]
-    reach = reachable_ranges(moves, m_nodes, i0)
-    span = max((max(-r[0], r[1]) for mv in moves if (r := mv.m_range) is not None), default=0)
-    pad = span + 1
+    su = setup(stages, grid, i0)
+    moves, reach, pad, i_ref, top = su.moves, su.reach, su.pad, su.i_ref, su.top
     rows = np.empty((n + 1, m_nodes), dtype=store_dtype)
     base = np.zeros(n + 1)
     # V_{k+1} lives in vpad[pad : pad + m_nodes], +inf around it: windows never run out.

@@ -28,11 +28,10 @@ from hev_em.dp.backward import (
     DpInfeasibleError,
     Moves,
     _stage_values,
-    reachable_ranges,
+    setup,
     solve_backward,
-    stage_moves,
 )
-from hev_em.dp.forward import DpPolicy, _costate_gpj, _pick
+from hev_em.dp.forward import _LEFT, DpPolicy, _costate_gpj, _pick
 from hev_em.dp.grid import Grid
 from hev_em.dp.stages import Stage
 from hev_em.model.demand import Demand
@@ -148,18 +147,8 @@ def solve_backward_engine(
     engine state, inf elsewhere (module doc)."""
     lay = EngineLayout.of(rules, stages)
     n, m_nodes, n_s = len(stages), grid.n_nodes, lay.n_states
-    if not 0 <= i0 < grid.n_valid(0):
-        raise DpInfeasibleError("the initial SOE is not a node inside the SOE window")
-    i_ref, top = grid.i_ref, grid.n_valid(n)
-    if not 0 <= i_ref < top:
-        raise DpInfeasibleError("SOE_ref lies outside the SOE window")
-    moves = [
-        stage_moves(st, float(grid.offset[k + 1] - grid.offset[k]), grid.de_j)
-        for k, st in enumerate(stages)
-    ]
-    reach = reachable_ranges(moves, m_nodes, i0)
-    span = max((max(-r[0], r[1]) for mv in moves if (r := mv.m_range) is not None), default=0)
-    pad = span + 1
+    su = setup(stages, grid, i0)
+    moves, reach, pad, i_ref, top = su.moves, su.reach, su.pad, su.i_ref, su.top
     rows = np.empty((n + 1, n_s, m_nodes), dtype=store_dtype)
     base = np.zeros(n + 1)
     vpad = np.full((n_s, m_nodes + 2 * pad), INF)
@@ -258,17 +247,10 @@ class EngineDpPolicy(DpPolicy):
         if off is not None and (cand := self._landings(k, e_s_j, dt, off)) is not None:
             a, b, p = cand
             best = _pick(rows_k1[off_to, a : b + 1].astype(np.float64) + base, p, False, a, best)
-        if (best is None or not math.isfinite(best[0])) and self.serve_beyond:
-            self.left_region.append(k)
+        chosen = self._chosen(k, e_s_j, best, "and the engine state " + _LEFT)
+        if chosen is None:
             return self._served_as_plant(d, e_s_j)
-        if best is None or not math.isfinite(best[0]):
-            raise RuntimeError(
-                f"DP forward pass: no feasible decision at step {k} from E_s = {e_s_j:.3f} J "
-                "and the engine state (the true state left the region the backward pass solved)"
-            )
-        _, _, engine_on, p_s, node = best
-        if self.on_step is not None:
-            self.on_step(k)
+        engine_on, p_s, node = chosen
         fuel = float(st.on_fuel_at(np.array([p_s]))[0]) if engine_on else 0.0
         act = self.model.actuators(d, engine_on, p_s)
         target = on_to if engine_on else off_to

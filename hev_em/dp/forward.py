@@ -32,6 +32,12 @@ FloatArray = npt.NDArray[np.float64]
 TIE_REL = 1e-12
 
 
+#: A decision as _pick folds it: (value, |P_s| tie key, engine on, P_s, node).
+Best = tuple[float, float, bool, float, int]
+#: Why a forward step has no decision: the true state left what the backward pass solved.
+_LEFT = "(the true state left the region the backward pass solved)"
+
+
 class DpPolicy:
     """Strategy protocol (hev_em.strategy.controller.Strategy) over a solved DP."""
 
@@ -87,7 +93,7 @@ class DpPolicy:
         dt = st.dt_s
         g = self.bw.grid
         rows, base = self.bw.rows[k + 1], float(self.bw.base_g[k + 1])
-        best: tuple[float, float, bool, float, int] | None = None  # value, |P_s|, S, P_s, node
+        best: Best | None = None
         interval = self.law.engine_on_interval_w(d, e_s_j) if st.on_p_s_w is not None else None
         if interval is not None and (cand := self._landings(k, e_s_j, dt, interval)) is not None:
             a, b, p = cand
@@ -97,22 +103,32 @@ class DpPolicy:
         if off is not None and (cand := self._landings(k, e_s_j, dt, off)) is not None:
             a, b, p = cand
             best = _pick(rows[a : b + 1].astype(np.float64) + base, p, False, a, best)
-        if (best is None or not math.isfinite(best[0])) and self.serve_beyond:
-            self.left_region.append(k)
+        chosen = self._chosen(k, e_s_j, best, _LEFT)
+        if chosen is None:
             return self._served_as_plant(d, e_s_j)
-        if best is None or not math.isfinite(best[0]):
-            raise RuntimeError(
-                f"DP forward pass: no feasible decision at step {k} from E_s = {e_s_j:.3f} J "
-                "(the true state left the region the backward pass solved)"
-            )
-        _, _, engine_on, p_s, node = best
-        if self.on_step is not None:
-            self.on_step(k)
+        engine_on, p_s, node = chosen
         fuel = float(st.on_fuel_at(np.array([p_s]))[0]) if engine_on else 0.0
         act = self.model.actuators(d, engine_on, p_s)  # MO driving: the MG's own point
         lam = _costate_gpj(rows, node, g.de_j)
         mode = classify(engine_on, d.p_d_w, p_s, fuel)
         return Command(k, engine_on, act.p_em_w, p_s, lam, mode, fuel, act.p_em1_w, act.p_em2_w)
+
+    def _chosen(
+        self, k: int, e_s_j: float, best: Best | None, where: str
+    ) -> tuple[bool, float, int] | None:
+        """(engine on, P_s, node) of the best decision of step k; None when there is none and
+        serve_beyond (the step is served as the plant serves it); else a RuntimeError."""
+        if best is not None and math.isfinite(best[0]):
+            if self.on_step is not None:
+                self.on_step(k)
+            _, _, engine_on, p_s, node = best
+            return engine_on, p_s, node
+        if self.serve_beyond:
+            self.left_region.append(k)
+            return None
+        raise RuntimeError(
+            f"DP forward pass: no feasible decision at step {k} from E_s = {e_s_j:.3f} J {where}"
+        )
 
     def _served_as_plant(self, d: Demand, e_s_j: float) -> Command:
         """The plant's fallback (engine on, safe_actuators): what the plant serves a step
@@ -143,8 +159,8 @@ def _pick(
     p: np.ndarray,
     engine_on: bool,
     first_node: int,
-    best: tuple[float, float, bool, float, int] | None,
-) -> tuple[float, float, bool, float, int] | None:
+    best: Best | None,
+) -> Best | None:
     """Fold one branch into the running best; ties go to the smaller |P_s|, then engine on."""
     i = int(np.argmin(val))
     vmin = float(val[i])
