@@ -22,8 +22,9 @@ from hev_em.strategy.factory import make_strategy
 
 pytestmark = pytest.mark.install
 
-#: NEDC closed loop, default P-HEV, ecms-pi (PREAMBLE: an invariant figure).
-NEDC_FUEL_G = 427.9087491104032
+#: NEDC closed loop, default P-HEV with its file's engine start costs, ecms-pi (the paper's
+#: free-start vehicle gives 427.9087491104032 g; README "Engine starts").
+NEDC_FUEL_G = 462.6287832898044
 
 
 def _source_nedc() -> Any:

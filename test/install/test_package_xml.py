@@ -87,7 +87,8 @@ def test_every_run_time_import_has_an_exec_key() -> None:
 def test_every_test_import_has_a_key() -> None:
     deps = _depends()
     keys = set().union(*deps.values())
-    modules = _imports(TEST_TREES) - {"bench_charge_sustaining"}  # bench/, run from a test
+    benches = {f.stem for f in (ROOT / "bench").glob("*.py")}  # bench/, run from a test
+    modules = _imports(TEST_TREES) - benches
     unknown = sorted(modules - set(KEYS))
     assert not unknown, f"test imports without a rosdep key in KEYS: {unknown}"
     missing = sorted(KEYS[m] for m in modules if KEYS[m] not in keys)

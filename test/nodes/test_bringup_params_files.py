@@ -15,7 +15,9 @@ from hev_em.nodes.node_params import NodeConfigError
 from hev_em.share import config_path
 from hev_em_sim.bringup import file_params
 
-NEDC_FUEL_G = 427.9087491104032  # ecms-pi, the bundled P-HEV (an invariant figure)
+#: ecms-pi, the bundled P-HEV with its file's engine start costs (the paper's free-start
+#: vehicle gives 427.9087491104032 g; README "Engine starts").
+NEDC_FUEL_G = 462.6287832898044
 
 
 def _write(path: Path, text: str) -> str:
