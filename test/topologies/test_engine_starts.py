@@ -22,6 +22,9 @@ PAPER_DP_NEDC_G = {
     "p_hev": 425.48707237798493,
     "s_hev": 356.66194113545254,
     "sp_hev": 266.3787679510557,
+    # The P-HEV beyond the idealisations, as computed before engine starts were modelled.
+    "p1_losses": 556.2212962972075,
+    "p2_hev": 435.3481079102278,
 }
 
 
