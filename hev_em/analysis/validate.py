@@ -261,7 +261,7 @@ def validate_command(
     import json
 
     from hev_em.model.params import load_vehicle
-    from hev_em.sim.run import write_text_atomic
+    from hev_em.sim.run import json_safe, write_text_atomic
 
     if jobs is not None and jobs < 1:
         raise ValidateError(f"--jobs {jobs}: must be at least 1")
@@ -284,21 +284,10 @@ def validate_command(
     md = markdown(val)
     if out is not None:
         write_text_atomic(out / "validate.md", md)
-        text = json.dumps(_json_safe(val.to_json()), indent=2) + "\n"
+        text = json.dumps(json_safe(val.to_json()), indent=2) + "\n"
         write_text_atomic(out / "result.json", text)
         plot_validation(val, out / "validate.png")
     return val, md
-
-
-def _json_safe(obj: Any) -> Any:
-    """JSON has no NaN: null instead."""
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_json_safe(v) for v in obj]
-    return obj
 
 
 @contextmanager

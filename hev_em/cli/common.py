@@ -56,14 +56,10 @@ def _emit(args: argparse.Namespace, obj: dict[str, Any], text: str) -> None:
 
 
 def _finite(obj: Any) -> Any:
-    """JSON has no NaN: write null instead."""
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_finite(v) for v in obj]
-    return obj
+    """JSON has no NaN: write null instead (hev_em.sim.run.json_safe)."""
+    from hev_em.sim.run import json_safe
+
+    return json_safe(obj)
 
 
 def _out_dir(args: argparse.Namespace) -> Path | None:

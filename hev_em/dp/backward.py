@@ -171,6 +171,18 @@ class Setup:
     i_ref: int
     top: int
 
+    def bounds(self, k: int, b_lo: int, b_hi: int, grid: Grid) -> tuple[int, int]:
+        """Nodes of step k both reachable from SOE0 and able to reach [b_lo, b_hi] of k+1."""
+        r = self.moves[k].m_range
+        assert r is not None
+        lo = max(self.reach[k][0], b_lo - r[1])
+        hi = min(self.reach[k][1], b_hi - r[0], grid.n_valid(k) - 1)
+        if lo > hi:
+            raise DpInfeasibleError(
+                f"step {k}: no state reachable from SOE0 can still reach the end constraint"
+            )
+        return lo, hi
+
 
 def setup(stages: Sequence[Stage], grid: Grid, i0: int) -> Setup:
     """The checked start of a backward pass (DpInfeasibleError: no such start or end)."""
@@ -200,7 +212,7 @@ def solve_backward(
     n = len(stages)
     m_nodes = grid.n_nodes
     su = setup(stages, grid, i0)
-    moves, reach, pad, i_ref, top = su.moves, su.reach, su.pad, su.i_ref, su.top
+    moves, pad, i_ref, top = su.moves, su.pad, su.i_ref, su.top
     rows = np.empty((n + 1, m_nodes), dtype=store_dtype)
     base = np.zeros(n + 1)
     # V_{k+1} lives in vpad[pad : pad + m_nodes], +inf around it: windows never run out.
@@ -215,14 +227,7 @@ def solve_backward(
     rows[n] = vpad[pad : pad + m_nodes]
     for k in range(n - 1, -1, -1):
         mv = moves[k]
-        r = mv.m_range
-        assert r is not None
-        lo = max(reach[k][0], b_lo - r[1])
-        hi = min(reach[k][1], b_hi - r[0], grid.n_valid(k) - 1)
-        if lo > hi:
-            raise DpInfeasibleError(
-                f"step {k}: no state reachable from SOE0 can still reach the end constraint"
-            )
+        lo, hi = su.bounds(k, b_lo, b_hi, grid)
         vk = _stage_values(vpad, pad, lo, hi, mv, ramp)
         b_lo, b_hi = lo, hi
         vpad[pad : pad + lo] = INF

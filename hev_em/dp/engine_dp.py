@@ -148,7 +148,7 @@ def solve_backward_engine(
     lay = EngineLayout.of(rules, stages)
     n, m_nodes, n_s = len(stages), grid.n_nodes, lay.n_states
     su = setup(stages, grid, i0)
-    moves, reach, pad, i_ref, top = su.moves, su.reach, su.pad, su.i_ref, su.top
+    moves, pad, i_ref, top = su.moves, su.pad, su.i_ref, su.top
     rows = np.empty((n + 1, n_s, m_nodes), dtype=store_dtype)
     base = np.zeros(n + 1)
     vpad = np.full((n_s, m_nodes + 2 * pad), INF)
@@ -159,14 +159,7 @@ def solve_backward_engine(
     start_g = rules.start_fuel_g
     for k in range(n - 1, -1, -1):
         mv = moves[k]
-        r = mv.m_range
-        assert r is not None
-        lo = max(reach[k][0], b_lo - r[1])
-        hi = min(reach[k][1], b_hi - r[0], grid.n_valid(k) - 1)
-        if lo > hi:
-            raise DpInfeasibleError(
-                f"step {k}: no state reachable from SOE0 can still reach the end constraint"
-            )
+        lo, hi = su.bounds(k, b_lo, b_hi, grid)
         on_mv, off_mv = _split(mv)
         on_vals = {
             c: _branch(vpad[lay.on(c)], pad, lo, hi, on_mv, ramp) for c in range(1, lay.c_on + 1)

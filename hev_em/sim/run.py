@@ -218,6 +218,17 @@ def speed_deficit_mps(
     return out
 
 
+def json_safe(obj: Any) -> Any:
+    """JSON has no NaN or inf: null instead, in nested dicts, lists and tuples."""
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [json_safe(v) for v in obj]
+    return obj
+
+
 def write_text_atomic(path: Path, text: str) -> None:
     """Write through a temporary name and rename, so no reader sees a half-written file."""
     tmp = path.with_name(f".{path.name}.tmp")

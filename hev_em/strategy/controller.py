@@ -81,10 +81,7 @@ class EcmsStrategy:
     def step(self, d: Demand, e_s_j: float, engine: EngineState | None = None) -> Command:
         lam = self.lam.update(self.plant.battery.soe(e_s_j), d.dt_s, d.speed_mps)
         dec: Decision = self.starts.decide(d, e_s_j, lam, engine)
-        a1, a2 = (dec.actuators.p_em1_w, dec.actuators.p_em2_w) if dec.actuators else (0.0, 0.0)
-        return Command(
-            d.step, dec.engine_on, dec.p_em_w, dec.p_s_w, lam, dec.mode, dec.cost_gps, a1, a2
-        )
+        return _command(d, dec, lam)
 
     def reset(self) -> None:
         self.lam.reset()
@@ -116,15 +113,20 @@ class AdaptiveEcmsStrategy:
         lam = self.lam.update(soe, d.dt_s, d.speed_mps, d.grade, self.horizon.estimate_gpj())
         dec: Decision = self.starts.decide(d, e_s_j, lam, engine)
         self.horizon.observe(d, e_s_j)
-        a1, a2 = (dec.actuators.p_em1_w, dec.actuators.p_em2_w) if dec.actuators else (0.0, 0.0)
-        return Command(
-            d.step, dec.engine_on, dec.p_em_w, dec.p_s_w, lam, dec.mode, dec.cost_gps, a1, a2
-        )
+        return _command(d, dec, lam)
 
     def reset(self) -> None:
         self.lam.reset()
         self.horizon.reset()
         self.starts.reset()
+
+
+def _command(d: Demand, dec: Decision, lam: float) -> Command:
+    """The law's decision of step k as the set-points the plant applies."""
+    a1, a2 = (dec.actuators.p_em1_w, dec.actuators.p_em2_w) if dec.actuators else (0.0, 0.0)
+    return Command(
+        d.step, dec.engine_on, dec.p_em_w, dec.p_s_w, lam, dec.mode, dec.cost_gps, a1, a2
+    )
 
 
 def _start_law(law: EcmsLaw) -> StartAwareLaw:
