@@ -17,10 +17,11 @@ from typing import Any
 
 from hev_em.cycles import load_cycle
 from hev_em.dp import solve_dp
-from hev_em.model.demand import demand_series
+from hev_em.model.demand import DemandSeries, demand_series
 from hev_em.model.factory import make_topology
 from hev_em.model.overrides import get_value, with_overrides
 from hev_em.model.params import VehicleParams
+from hev_em.model.topology import Topology
 from hev_em.sim.run import Run
 from hev_em.sim.sensor import SoeSensor
 from hev_em.sim.simulate import simulate
@@ -134,17 +135,10 @@ class Cell:
         return out
 
 
-def _run(car: VehicleParams, controller: VehicleParams, cycle: str, sensor: SoeSensor) -> Run:
-    model = make_topology(car)
-    ctrl = make_topology(controller)
-    demand = demand_series(car, load_cycle(cycle))
-    return simulate(
-        model,
-        demand,
-        make_strategy(ctrl, "ecms-pi"),
-        sensor=sensor,
-        controller_e_cap_j=ctrl.battery.e_cap_j,
-    )
+def _run(car: Topology, demand: DemandSeries, controller: Topology, sensor: SoeSensor) -> Run:
+    """ecms-pi on `controller`'s model driving `car`, told the SOE through `sensor`."""
+    law = make_strategy(controller, "ecms-pi")
+    return simulate(car, demand, law, sensor=sensor, controller_e_cap_j=controller.battery.e_cap_j)
 
 
 class Study:
@@ -158,15 +152,16 @@ class Study:
         progress: Callable[[str], None] | None = None,
     ) -> None:
         self.vehicle, self.cycles, self.dp = vehicle, list(cycles), dp
+        self._cycles = {c: load_cycle(c) for c in self.cycles}  # read once, every row
+        self._nominal = make_topology(vehicle)
         self._dp: dict[tuple[str, str], float | None] = {}
         self._progress = progress
 
-    def _dp_fuel(self, car: VehicleParams, key: str, cycle: str) -> float | None:
+    def _dp_fuel(self, car: Topology, demand: DemandSeries, key: str, cycle: str) -> float | None:
         if not self.dp:
             return None
         if (key, cycle) not in self._dp:
-            model = make_topology(car)
-            res = solve_dp(model, demand_series(car, load_cycle(cycle)), relax=True, progress=False)
+            res = solve_dp(car, demand, relax=True, progress=False)
             self._dp[(key, cycle)] = None if res.violations else res.fuel_g
         return self._dp[(key, cycle)]
 
@@ -174,12 +169,14 @@ class Study:
         """The row of perturbation ``p`` over the study's cycles."""
         if self._progress is not None:
             self._progress(p.label)
-        car = with_overrides(self.vehicle, p.overrides, f"{self.vehicle.name} ({p.label})")
+        vehicle = with_overrides(self.vehicle, p.overrides, f"{self.vehicle.name} ({p.label})")
+        car = make_topology(vehicle)
         key = repr(sorted(p.overrides.items()))
         out = []
         for cycle in self.cycles:
-            run = _run(car, self.vehicle, cycle, p.sensor)
-            known = _run(car, car, cycle, SoeSensor())
+            demand = demand_series(vehicle, self._cycles[cycle])
+            run = _run(car, demand, self._nominal, p.sensor)
+            known = _run(car, demand, car, SoeSensor())
             s = run.summary()
             out.append(
                 Cell(
@@ -187,9 +184,9 @@ class Study:
                     run.fuel_g,
                     run.fuel_corrected_g(),
                     known.fuel_corrected_g(),
-                    self._dp_fuel(car, key, cycle),
+                    self._dp_fuel(car, demand, key, cycle),
                     s["soe_end"],
-                    car.strategy.soe_ref,
+                    vehicle.strategy.soe_ref,
                     s["clamped_steps"],
                     s["fallback_steps"],
                     known.summary()["fallback_steps"],

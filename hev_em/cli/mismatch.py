@@ -56,13 +56,24 @@ def _controller_model(args: argparse.Namespace, car: Any) -> Any:
     return make_topology(vehicle)
 
 
+#: The sensor's parameter names (as plant_sim_node has them) and simulate's options.
+_OPTIONS = {
+    "soe_bias": "--soe-bias",
+    "soe_noise_sigma": "--soe-noise",
+    "soe_noise_seed": "--soe-noise-seed",
+}
+
+
 def _sensor(args: argparse.Namespace) -> Any:
     from hev_em.sim.sensor import SoeSensor
 
     try:
         return SoeSensor(args.soe_bias, args.soe_noise, args.soe_noise_seed)
     except ValueError as exc:
-        raise CliError(str(exc).replace("soe_", "--soe-").replace("_", "-", 1)) from None
+        text = str(exc)
+        for name, option in _OPTIONS.items():
+            text = text.replace(name, option)
+        raise CliError(text) from None
 
 
 def _mismatch_extra(

@@ -159,9 +159,9 @@ class Plant:
     def _engine_on_nearest(
         self, d: Demand, asked: Actuators, engine_on: bool
     ) -> tuple[PowerFlow, bool, str] | None:
-        """The engine-on command of the P_s nearest the one asked for, when the car cannot
-        follow the command in its own engine state or near its own point: the MG and battery
-        give what they can, the engine the rest (flagged as a clamp)."""
+        """(M1) of docs/model_mismatch.md: the engine-on command of the P_s nearest the one
+        asked for, when the car cannot follow the command in its own engine state or near
+        its own point: the MG and battery give what they can, the engine the rest (a clamp)."""
         m = self.model
         limits = m.engine_on_context(d).limits_w(self.e_s_j)
         if limits is None:
@@ -180,7 +180,8 @@ class Plant:
 
 
 def _moved_w(asked: Actuators, flow: PowerFlow) -> float:
-    """Mechanical MG power the plant did not apply as asked (|dP_em1| + |dP_em2| for two MGs)."""
+    """Mechanical MG power [W] the plant did not apply as asked, (M2) of
+    docs/model_mismatch.md (|dP_em1| + |dP_em2| for two MGs)."""
     two = abs(flow.p_em1_w - asked.p_em1_w) + abs(flow.p_em2_w - asked.p_em2_w)
     return max(abs(flow.p_em_w - asked.p_em_w), two)
 
