@@ -9,10 +9,11 @@ import json
 from pathlib import Path
 
 import pytest
+from file_makers import copy_bag, write_cycle_csv
 from mcap.reader import make_reader
 
 from hev_em import cli
-from hev_em.bag import BagReader, BagWriter
+from hev_em.bag import BagReader
 from hev_em.model import identity
 from hev_em.model.identity import VehicleIdentity
 from hev_em.model.params import load_vehicle
@@ -32,10 +33,7 @@ def _run(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]
 
 @pytest.fixture(scope="module")
 def cycle_csv(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    path = tmp_path_factory.mktemp("cycle") / "trips.csv"
-    rows = [f"{t}.0,{v!r}" for t, v in enumerate(SPEEDS_MPS)]
-    path.write_text("time_s,speed_mps\n" + "\n".join(rows) + "\n", encoding="utf-8")
-    return path
+    return write_cycle_csv(tmp_path_factory.mktemp("cycle") / "trips.csv", SPEEDS_MPS)
 
 
 @pytest.fixture(scope="module")
@@ -102,27 +100,17 @@ def test_another_vehicle_is_refused_in_one_line(
         assert ident.label() in err
 
 
-def _strip_metadata(src: Path, dst: Path) -> Path:
-    """A copy of a recording without the vehicle, as recordings were before they had one."""
-    r = BagReader(src)
-    with BagWriter(dst) as w:
-        for topic, type_name in r.topics().items():
-            w.add_topic(topic, type_name, r.qos_profiles(topic))
-        for m in r.raw_messages():
-            w.write(m.topic, m.data, m.log_time_ns)
-    return dst
-
-
 def test_a_recording_without_a_vehicle_says_what_it_assumed(
     capsys: pytest.CaptureFixture[str],
     recordings: dict[str, tuple[Path, dict[str, object]]],
     tmp_path: Path,
 ) -> None:
-    p_bag = _strip_metadata(recordings["p_hev_midsize.yaml"][0], tmp_path / "p.mcap")
+    # copies without the MCAP metadata records, as recordings were before they had a vehicle
+    p_bag = copy_bag(recordings["p_hev_midsize.yaml"][0], tmp_path / "p.mcap")
     code, out, err = _run(capsys, "compare", str(p_bag), "--json")
     assert code == 0 and json.loads(out)["vehicle_from"] == "default"
     assert err.startswith("hev-em: note:") and err.count("\n") == 1 and "p_hev_midsize" in err
-    s_bag = _strip_metadata(recordings["s_hev.yaml"][0], tmp_path / "s.mcap")
+    s_bag = copy_bag(recordings["s_hev.yaml"][0], tmp_path / "s.mcap")
     code, out, err = _run(capsys, "compare", str(s_bag), "--vehicle", str(CONFIG / "s_hev.yaml"))
     assert code == 0 and "--vehicle" in err and "gap" in out
     # The default P-HEV has no answer for an S-HEV's recording: one line, not a traceback.
@@ -137,15 +125,9 @@ def test_a_damaged_vehicle_record_is_one_line(
     tmp_path: Path,
 ) -> None:
     src = recordings["p_hev_midsize.yaml"][0]
-    r = BagReader(src)
-    data = r.mcap_metadata()[identity.METADATA_NAME]
-    bad = tmp_path / "bad.mcap"
-    with BagWriter(bad) as w:
-        w.add_metadata(identity.METADATA_NAME, {**data, "sha256": "0" * 64})
-        for topic, type_name in r.topics().items():
-            w.add_topic(topic, type_name, r.qos_profiles(topic))
-        for m in r.raw_messages():
-            w.write(m.topic, m.data, m.log_time_ns)
+    data = BagReader(src).mcap_metadata()[identity.METADATA_NAME]
+    damaged = {identity.METADATA_NAME: {**data, "sha256": "0" * 64}}
+    bad = copy_bag(src, tmp_path / "bad.mcap", metadata=damaged)
     code, _, err = _run(capsys, "compare", str(bad))
     assert code == 2 and err.count("\n") == 1 and "damaged" in err, err
 

@@ -12,6 +12,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
+from file_makers import write_cycle_csv
 from ros_fixtures import executable, executor  # noqa: F401
 
 #: A 40 s trace: launch, cruise at 10 m/s, brake to a stop (1 s grid, as the loader wants).
@@ -26,10 +27,7 @@ SHORT_SPEEDS_MPS = (
 
 @pytest.fixture(scope="session")
 def short_cycle_csv(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    path = tmp_path_factory.mktemp("cycles") / "short.csv"
-    rows = [f"{t}.0,{v!r}" for t, v in enumerate(SHORT_SPEEDS_MPS)]
-    path.write_text("time_s,speed_mps\n" + "\n".join(rows) + "\n", encoding="utf-8")
-    return path
+    return write_cycle_csv(tmp_path_factory.mktemp("cycles") / "short.csv", SHORT_SPEEDS_MPS)
 
 
 @pytest.fixture

@@ -86,10 +86,3 @@ def wait_for(predicate: Callable[[], Any], timeout_s: float, poll_s: float = 0.0
             return bool(predicate())
         time.sleep(poll_s)
     return True
-
-
-def write_cycle_csv(path: Path, speeds_mps: list[float]) -> Path:
-    """A cycle CSV on the 1 s grid the loader wants."""
-    rows = [f"{t}.0,{v!r}" for t, v in enumerate(speeds_mps)]
-    path.write_text("time_s,speed_mps\n" + "\n".join(rows) + "\n", encoding="utf-8")
-    return path

@@ -22,8 +22,8 @@ from typing import Any
 
 import pytest
 import yaml
+from file_makers import copy_bag, write_cycle_csv
 from mcap.writer import Writer
-from reliability_helpers import write_cycle_csv
 
 from hev_em.bag import BagWriter, schema_text
 from hev_em.cli import main
@@ -116,26 +116,13 @@ def _short_demand_bag(path: Path) -> Path:
 
 def _non_finite_bag(path: Path, good: Path) -> Path:
     """A good recording whose demand stream carries a NaN P_d and a negative speed."""
-    from hev_em.bag import BagReader
 
-    reader = BagReader(good)
-    with BagWriter(path) as w:
-        for topic, type_name in reader.topics().items():
-            w.add_topic(topic, type_name, reader.qos_profiles(topic))
-        for m in reader.messages():
-            values = _as_dict(m.msg)
-            if m.topic == "/hev/drive_demand" and values["step"] == 4:
-                values["p_d_w"], values["speed_mps"] = math.nan, -3.0
-            w.write_dict(m.topic, values, m.log_time_ns)
-    return path
+    def edit(topic: str, values: dict[str, Any]) -> dict[str, Any]:
+        if topic == "/hev/drive_demand" and values["step"] == 4:
+            values["p_d_w"], values["speed_mps"] = math.nan, -3.0
+        return values
 
-
-def _as_dict(msg: Any) -> Any:
-    if hasattr(msg, "__slots__"):
-        return {k: _as_dict(getattr(msg, k)) for k in msg.__slots__}
-    if isinstance(msg, list):
-        return [_as_dict(x) for x in msg]
-    return msg
+    return copy_bag(good, path, edit)
 
 
 def _corrupt(data: bytes) -> bytes:

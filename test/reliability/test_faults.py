@@ -16,8 +16,9 @@ from pathlib import Path
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from file_makers import write_cycle_csv
 from rclpy.node import Node
-from reliability_helpers import load_bench, write_cycle_csv
+from reliability_helpers import load_bench
 from ros_fixtures import ros_params
 
 from hev_em.bag import BagReader
