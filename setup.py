@@ -4,11 +4,30 @@ The console scripts land in ``lib/hev_em`` (see setup.cfg), where ``ros2 run hev
 looks for them.
 """
 
+import xml.etree.ElementTree as ET
 from glob import glob
 
 from setuptools import find_packages, setup
 
-PACKAGE_NAME = "hev_em"
+
+def _package_xml() -> dict[str, str]:
+    """The package's name, version, description, maintainer and license: package.xml's, the
+    one place they are written (colcon and rosdep read it too)."""
+    root = ET.parse("package.xml").getroot()
+    maintainer = root.find("maintainer")
+    assert maintainer is not None, "package.xml has no <maintainer>"
+    return {
+        "name": root.findtext("name", "").strip(),
+        "version": root.findtext("version", "").strip(),
+        "description": " ".join(root.findtext("description", "").split()),
+        "license": root.findtext("license", "").strip(),
+        "maintainer": (maintainer.text or "").strip(),
+        "maintainer_email": maintainer.get("email", ""),
+    }
+
+
+PACKAGE = _package_xml()
+PACKAGE_NAME = PACKAGE["name"]
 
 # One entry per executable; test/test_console_scripts.py reads this list.
 CONSOLE_SCRIPTS = [
@@ -21,12 +40,7 @@ CONSOLE_SCRIPTS = [
 ]
 
 setup(
-    name=PACKAGE_NAME,
-    version="0.1.0",
-    description="ROS 2 supervisory energy management for hybrid electric vehicles (ECMS, DP)",
-    license="Apache-2.0",
-    maintainer="hev_em developers",
-    maintainer_email="dev@hev-em.org",
+    **PACKAGE,
     python_requires=">=3.11",
     packages=find_packages(
         include=["hev_em", "hev_em.*", "hev_em_sim", "hev_em_sim.*"],
