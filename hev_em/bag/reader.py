@@ -15,7 +15,7 @@ from mcap.records import Channel, Message, Schema
 from mcap_ros2.decoder import DecoderFactory
 
 from hev_em.bag.mcap_file import BagError, McapFile, bag_files
-from hev_em.bag.schema import DTYPES, MsgField, SchemaError, parse_schema_text
+from hev_em.bag.schema import DTYPES, MsgField, parse_schema_text
 
 # Types mcap_ros2 decodes without a definition in the schema text.
 _BUILTIN_TYPES = frozenset({"builtin_interfaces/msg/Time", "builtin_interfaces/msg/Duration"})
@@ -87,17 +87,19 @@ class BagReader:
             problem = f"type {schema.name} here, {self._topics[channel.topic]} in an earlier file"
         else:
             self._decoder(mf.path, schema)  # parse now: a bad schema fails at open
-            self._fields.setdefault(schema.name, self._schema_fields(mf.path, schema))
             return schema
         raise BagError(f"{where}: {problem}")
 
-    @staticmethod
-    def _schema_fields(path: Path, schema: Schema) -> dict[str, dict[str, MsgField]]:
-        """Fields of each type in a schema; every nested type must be defined there, since
-        mcap_ros2 would only fail when decoding."""
+    def _decoder(self, path: Path, schema: Schema) -> Any:
+        """mcap_ros2's decoder of a schema, made once. Its fields are parsed with it: every
+        nested type must be defined in the schema, since mcap_ros2 would only fail decoding."""
+        key = (schema.name, schema.data)
+        if key in self._decoders:
+            return self._decoders[key]
         try:
             parsed = parse_schema_text(schema.name, schema.data.decode("utf-8", "replace"))
-        except SchemaError as exc:
+            decoder = DecoderFactory().decoder_for("cdr", schema)  # a ros2msg schema: not None
+        except Exception as exc:  # SchemaError; the vendored rosidl parser raises many types
             raise BagError(f"{path}: schema of {schema.name} cannot be parsed: {exc}") from None
         for type_name, fields in parsed.items():
             for f in fields:
@@ -106,19 +108,10 @@ class BagReader:
                         f"{path}: schema of {schema.name} lacks the definition of "
                         f"{f.base_type} (field {f.name} of {type_name})"
                     )
-        return {name: {f.name: f for f in fields} for name, fields in parsed.items()}
-
-    def _decoder(self, path: Path, schema: Schema) -> Any:
-        key = (schema.name, schema.data)
-        if key not in self._decoders:
-            try:
-                decoder = DecoderFactory().decoder_for("cdr", schema)
-            except Exception as exc:  # the vendored rosidl parser raises many types
-                raise BagError(f"{path}: schema of {schema.name} cannot be parsed: {exc}") from None
-            if decoder is None:
-                raise BagError(f"{path}: no ROS 2 decoder for schema {schema.name}")
-            self._decoders[key] = decoder
-        return self._decoders[key]
+        fields_by_type = {name: {f.name: f for f in fields} for name, fields in parsed.items()}
+        self._fields.setdefault(schema.name, fields_by_type)
+        self._decoders[key] = decoder
+        return decoder
 
     def topics(self) -> dict[str, str]:
         """Topic -> message type name (``pkg/msg/Type``)."""

@@ -115,14 +115,30 @@ def test_not_utf8(tmp_path: Path) -> None:
     assert "not UTF-8" in _error(path)
 
 
-def test_header_only(tmp_path: Path) -> None:
-    message = _error(_write(tmp_path, "time_s,speed_mps,grade\n"))
-    assert "no data rows" in message
+#: (a file, what the one-line error names): problems of the file as a whole and its header.
+BAD_FILES = {
+    "header_only": ("time_s,speed_mps,grade\n", "no data rows"),
+    "single_row": ("time_s,speed_mps\n0,0\n", "only 1 data row"),
+    "blank_lines_then_header": ("\n\nspeed_mps\n0\n", "trip.csv:3: missing column 'time_s'"),
+    "unknown_column": (
+        "time_s,speed_mps,grde\n0,0,0\n1,0,0\n",
+        "trip.csv:1: unknown column 'grde'",
+    ),
+    "repeated_column": (
+        "time_s,speed_mps,time_s\n0,0,0\n1,0,1\n",
+        "trip.csv:1: column 'time_s' appears twice",
+    ),
+    "values_per_row": (
+        "time_s,speed_mps\n0,0\n1,2,3\n",
+        "trip.csv:3: expected 2 values (time_s,speed_mps), got 3",
+    ),
+    "shorter_than_one_step": ("time_s,speed_mps\n0,0\n0.5,1\n", "shorter than one"),
+}
 
 
-def test_single_row(tmp_path: Path) -> None:
-    message = _error(_write(tmp_path, "time_s,speed_mps\n0,0\n"))
-    assert "only 1 data row" in message
+@pytest.mark.parametrize(("text", "expected"), BAD_FILES.values(), ids=BAD_FILES)
+def test_bad_file_says_what_is_wrong(tmp_path: Path, text: str, expected: str) -> None:
+    assert expected in _error(_write(tmp_path, text))
 
 
 @pytest.mark.parametrize(
@@ -131,26 +147,6 @@ def test_single_row(tmp_path: Path) -> None:
 def test_missing_column(tmp_path: Path, header: str, missing: str) -> None:
     message = _error(_write(tmp_path, f"{header}\n0,0\n1,0\n"))
     assert f"trip.csv:1: missing column {missing!r}" in message
-
-
-def test_missing_column_after_blank_lines_names_the_header_line(tmp_path: Path) -> None:
-    message = _error(_write(tmp_path, "\n\nspeed_mps\n0\n"))
-    assert "trip.csv:3: missing column 'time_s'" in message
-
-
-def test_unknown_column_is_rejected(tmp_path: Path) -> None:
-    message = _error(_write(tmp_path, "time_s,speed_mps,grde\n0,0,0\n1,0,0\n"))
-    assert "trip.csv:1: unknown column 'grde'" in message
-
-
-def test_repeated_column(tmp_path: Path) -> None:
-    message = _error(_write(tmp_path, "time_s,speed_mps,time_s\n0,0,0\n1,0,1\n"))
-    assert "trip.csv:1: column 'time_s' appears twice" in message
-
-
-def test_wrong_number_of_values(tmp_path: Path) -> None:
-    message = _error(_write(tmp_path, "time_s,speed_mps\n0,0\n1,2,3\n"))
-    assert "trip.csv:3: expected 2 values" in message and "got 3" in message
 
 
 @pytest.mark.parametrize(
@@ -198,11 +194,6 @@ def test_bad_row_names_file_and_line(tmp_path: Path, text: str, expected: str) -
 def test_bad_gear(tmp_path: Path, gear: str, problem: str) -> None:
     message = _error(_write(tmp_path, f"time_s,speed_mps,gear\n0,0,0\n1,1,{gear}\n"))
     assert f"trip.csv:3: gear value '{gear}' {problem}" in message
-
-
-def test_shorter_than_one_step(tmp_path: Path) -> None:
-    message = _error(_write(tmp_path, "time_s,speed_mps\n0,0\n0.5,1\n"))
-    assert "shorter than one" in message
 
 
 @pytest.mark.parametrize("row", ['1,"1', '1,"1"x'])
