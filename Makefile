@@ -65,7 +65,8 @@ $(STAMPS)/venv:
 
 $(STAMPS)/pip: $(STAMPS)/venv $(REQUIREMENTS) $(ROOT)/tools/setup_ros.py
 	"$(VPY)" -m pip install --quiet --disable-pip-version-check \
-	  -r "$(ROOT)/requirements/dev.txt" -c "$(ROOT)/requirements/lock.txt" \
+	  -r "$(ROOT)/requirements/dev.txt" -r "$(ROOT)/requirements/ray.txt" \
+	  -c "$(ROOT)/requirements/lock.txt" \
 	  2>&1 | { grep -v "^WARNING: Location 'file:" || true; }
 	"$(VPY)" "$(ROOT)/tools/setup_ros.py"
 	@touch "$@"

@@ -12,6 +12,7 @@ the CLI, the nodes and the tests call the same functions.
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 from hev_em.cycles import Cycle
@@ -57,7 +58,8 @@ def simulate(
     lambda_gpj fixes the equivalence factor of "ecms"; modes limits the law to some of
     MA, C, MO, R (e.g. "MO,C"); soe0 defaults to the vehicle's battery.soe0. `controller` is
     the strategy's model of the car (default: `vehicle` itself), `sensor` the bias and noise
-    of the SOE it is told (docs/model_mismatch.md).
+    of the SOE it is told (docs/model_mismatch.md). run.extra["wall_s"]: the wall time of
+    the run itself, after the model is built and the demand computed.
     """
     model = make_topology(vehicle)
     ctrl = model if controller is None else make_topology(controller)
@@ -66,7 +68,10 @@ def simulate(
     mode_set = ModeSet.parse(modes) if modes is not None else None
     demand = demand_series(vehicle, cycle)
     law = make_strategy(ctrl, strategy, lambda_gpj, mode_set)
-    return _simulate(model, demand, law, soe0, None, sensor, ctrl.battery.e_cap_j)
+    t0 = time.perf_counter()
+    run = _simulate(model, demand, law, soe0, None, sensor, ctrl.battery.e_cap_j)
+    run.extra["wall_s"] = time.perf_counter() - t0  # the run itself, as simulate's JSON has it
+    return run
 
 
 def solve_dp(

@@ -12,7 +12,6 @@ import argparse
 import json
 import math
 import sys
-import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -33,7 +32,6 @@ from hev_em.cli.common import (
 )
 from hev_em.cli.mismatch import (
     _controller_model,
-    _mismatch_extra,
     _sensor,
     add_mismatch_options,
 )
@@ -57,8 +55,7 @@ def cmd_cycles(args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from hev_em.sim.simulate import simulate
-    from hev_em.strategy.factory import make_strategy
+    from hev_em.analysis.simulate_report import reported_run
 
     model, demand = _model_and_demand(args)
     controller = _controller_model(args, model)
@@ -69,15 +66,18 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         )
     if args.strategy != "ecms" and args.lambda_gpj is not None:
         raise CliError("--lambda applies to --strategy ecms only")
-    strategy = make_strategy(controller, args.strategy, args.lambda_gpj, args.modes)
     sensor = _sensor(args)
     out, record = _out_dir(args), _record_path(args)  # both fine, or nothing is written
-    t0 = time.perf_counter()
-    e_cap = controller.battery.e_cap_j
-    run = simulate(model, demand, strategy, args.soe0, None, sensor, e_cap)
-    wall = time.perf_counter() - t0
-    run.extra.update({"modes": args.modes.label() if args.modes else "all", "wall_s": wall})
-    run.extra.update(_mismatch_extra(args, model, controller, sensor))
+    run = reported_run(
+        model,
+        demand,
+        args.strategy,
+        lambda_gpj=args.lambda_gpj,
+        modes=args.modes,
+        soe0=args.soe0,
+        controller=controller,
+        sensor=sensor,
+    )
     summary = run.summary()
     if out is not None:
         from hev_em.analysis.plots import plot_run

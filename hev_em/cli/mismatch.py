@@ -74,21 +74,3 @@ def _sensor(args: argparse.Namespace) -> Any:
         for name, option in _OPTIONS.items():
             text = text.replace(name, option)
         raise CliError(text) from None
-
-
-def _mismatch_extra(
-    args: argparse.Namespace, car: Any, controller: Any, sensor: Any
-) -> dict[str, Any]:
-    """result.json: which vehicle is the car, which the controller's model, and the reading."""
-    from hev_em.model.identity import VehicleIdentity
-
-    car_id, ctrl_id = VehicleIdentity.of(car.vehicle), VehicleIdentity.of(controller.vehicle)
-    return {
-        "car_vehicle": {"name": car_id.name, "sha256": car_id.sha256},
-        "controller_vehicle": {
-            "name": ctrl_id.name,
-            "sha256": ctrl_id.sha256,
-            "same_as_car": ctrl_id.sha256 == car_id.sha256,
-        },
-        "soe_sensor": {"bias": sensor.bias, "sigma": sensor.sigma, "seed": sensor.seed},
-    }
