@@ -31,3 +31,10 @@ python3-rosbags-pip:
   ubuntu:
     pip:
       packages: [rosbags]
+python3-ray-pip:  # the sweep's Ray engine only (package.xml: when HEV_EM_RAY=1)
+  debian:
+    pip:
+      packages: [ray==2.60.1]
+  ubuntu:
+    pip:
+      packages: [ray==2.60.1]

@@ -1,6 +1,6 @@
 """The ``hev-em`` command line (also ``python -m hev_em``).
 
-Subcommands: cycles, simulate, table3, dp, compare, fuelmap, validate. Each prints a
+Subcommands: cycles, simulate, table3, dp, compare, fuelmap, validate, sweep, ... Each prints a
 human summary, or one JSON object with ``--json``; ``--out DIR`` writes
 result.json, timeseries.csv and plots. A user mistake (bad cycle, vehicle
 file, argument) is one line on stderr and exit code 2, never a traceback.
@@ -36,6 +36,7 @@ from hev_em.cli.mismatch import (
     add_mismatch_options,
 )
 from hev_em.cli.studies import add_study_commands
+from hev_em.cli.sweep import add_sweep_command
 from hev_em.nodes import lifecycle
 from hev_em.strategy.factory import STRATEGIES
 
@@ -324,6 +325,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("bag", metavar="BAG", help="an MCAP file or rosbag2 directory")
     p.add_argument("--vehicle", metavar="YAML", help="vehicle parameters of the run")
     add_study_commands(sub)
+    add_sweep_command(sub)
     lifecycle.add_cli(sub)
     return parser
 
