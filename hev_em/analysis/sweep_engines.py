@@ -8,12 +8,14 @@ worker raised or died, the task's labels with ``error`` saying what happened. A 
 
 from __future__ import annotations
 
+import ipaddress
 import multiprocessing
 import os
+import socket
 import sys
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from typing import Any, Literal
 
 from tqdm import tqdm
@@ -40,16 +42,19 @@ def run_sweep(
     worker: Worker = run_task,
 ) -> list[dict[str, Any]]:
     """One row per task, in task order. ``worker`` runs one task (run_task: simulate)."""
-    bar = tqdm(total=len(tasks), desc="sweep", unit="run", file=sys.stderr, disable=not progress)
-    with bar:
-        if engine == "local":
-            if address is not None:
-                raise SweepError("--address applies to --engine ray only")
+    if engine not in ENGINES:
+        raise SweepError(f"unknown engine '{engine}': choose one of {', '.join(ENGINES)}")
+    if engine == "local" and address is not None:
+        raise SweepError("--address applies to --engine ray only")
+    with ExitStack() as stack:
+        ray = stack.enter_context(ray_session(address)) if engine == "ray" else None
+        bar = stack.enter_context(
+            tqdm(total=len(tasks), desc="sweep", unit="run", file=sys.stderr, disable=not progress)
+        )
+        if ray is None:
             results = _run_local(tasks, worker, workers, bar.update)
-        elif engine == "ray":
-            results = _run_ray(tasks, worker, address, bar.update)
         else:
-            raise SweepError(f"unknown engine '{engine}': choose one of {', '.join(ENGINES)}")
+            results = _run_ray(ray, tasks, worker, bar.update)
     return [task_row(t, *results[t.index]) for t in tasks]
 
 
@@ -86,69 +91,71 @@ def _run_local(
 
 
 def _run_ray(
-    tasks: Sequence[SweepTask], worker: Worker, address: str | None, tick: Callable[[], Any]
+    ray: Any, tasks: Sequence[SweepTask], worker: Worker, tick: Callable[[], Any]
 ) -> dict[int, Outcome]:
-    with ray_session(address) as ray:
-        remote = ray.remote(num_cpus=1)(worker)
-        refs = {remote.remote(t): t for t in tasks}
-        results: dict[int, Outcome] = {}
-        pending = list(refs)
-        while pending:
-            done, pending = ray.wait(pending, num_returns=1)
-            for ref in done:
-                task = refs[ref]
-                try:
-                    results[task.index] = (ray.get(ref), None)
-                except Exception as exc:  # RayTaskError (the worker raised), a lost worker
-                    results[task.index] = _failed(getattr(exc, "cause", None) or exc)
-                tick()
-        return results
+    remote = ray.remote(num_cpus=1)(worker)
+    refs = {remote.remote(t): t for t in tasks}
+    results: dict[int, Outcome] = {}
+    pending = list(refs)
+    while pending:
+        done, pending = ray.wait(pending, num_returns=1)
+        for ref in done:
+            task = refs[ref]
+            try:
+                results[task.index] = (ray.get(ref), None)
+            except Exception as exc:  # RayTaskError (the worker raised), a lost worker
+                results[task.index] = _failed(getattr(exc, "cause", None) or exc)
+            tick()
+    return results
 
 
 @contextmanager
 def ray_session(address: str | None) -> Iterator[Any]:
     """Ray, connected: the running session if this process has one (left running), else the
     cluster at ``address``, else a new local instance on loopback (both shut down after)."""
-    running = sys.modules.get("ray")  # not imported here: start_local_ray must come first
+    running = sys.modules.get("ray")  # not imported here: the local flags must come first
     if running is not None and running.is_initialized():
         yield running
         return
     if address is None:
         ray = start_local_ray()
     else:
-        ray = _import_ray()
-        try:
-            ray.init(address=address, log_to_driver=False, logging_level="WARNING")
-        except (ConnectionError, ValueError, RuntimeError) as exc:
-            raise SweepError(f"--address {address}: no Ray cluster there ({exc})") from None
+        host = _reachable(address)
+        # a head on this host's loopback is reached as 127.0.0.1, not as the host's own IP
+        ray = _import_ray(local=ipaddress.ip_address(host).is_loopback)
+        ray.init(address=address, log_to_driver=False, logging_level="WARNING")
     try:
         yield ray
     finally:
         ray.shutdown()
 
 
+def _reachable(address: str) -> str:
+    """The IP of ``address`` (host:port) if something listens there, else SweepError."""
+    host, sep, port = address.rpartition(":")
+    if not sep or not host or not port.isdigit():
+        raise SweepError(f"--address {address}: expected host:port, e.g. 10.0.0.5:6379")
+    try:
+        ip = socket.gethostbyname(host.strip("[]"))
+        socket.create_connection((ip, int(port)), timeout=5.0).close()
+    except OSError as exc:
+        raise SweepError(f"--address {address}: no Ray head there ({exc})") from None
+    return ip
+
+
 def start_local_ray(num_cpus: int | None = None) -> Any:
     """Start a Ray instance on this host only: every server on 127.0.0.1, no dashboard, no
     usage statistics; the workers inherit the same environment. Returns the ray module."""
-    before = {k: os.environ.get(k) for k in LOCAL_RAY_ENV}
-    os.environ.update(LOCAL_RAY_ENV)  # before Ray is imported: it reads them then
-    try:
-        ray = _import_ray()
-        ray.init(
-            _node_ip_address=LOOPBACK,
-            include_dashboard=False,
-            num_cpus=num_cpus,
-            log_to_driver=False,
-            logging_level="WARNING",
-        )
-    finally:  # Ray's own processes have their environment now; this one gets its own back
-        for k, v in before.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
+    ray = _import_ray(local=True)
+    ray.init(
+        _node_ip_address=LOOPBACK,
+        include_dashboard=False,
+        num_cpus=num_cpus,
+        log_to_driver=False,
+        logging_level="WARNING",
+    )
     gcs = ray.get_runtime_context().gcs_address
-    if not gcs.startswith(f"{LOOPBACK}:"):  # Ray was imported before the flag was set
+    if not gcs.startswith(f"{LOOPBACK}:"):  # Ray was imported before the flags were set
         ray.shutdown()
         raise SweepError(
             f"the local Ray instance listens on {gcs}, not on {LOOPBACK}: set "
@@ -157,7 +164,11 @@ def start_local_ray(num_cpus: int | None = None) -> Any:
     return ray
 
 
-def _import_ray() -> Any:
+def _import_ray(local: bool) -> Any:
+    """The ray module; ``local``: imported (or started) with LOCAL_RAY_ENV, so that this
+    process and the Ray processes it starts take 127.0.0.1 for this node's address."""
+    if local:
+        os.environ.update(LOCAL_RAY_ENV)
     try:
         import ray
     except ImportError:

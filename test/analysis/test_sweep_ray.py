@@ -7,6 +7,7 @@ from __future__ import annotations
 import ipaddress
 import json
 import os
+import subprocess
 import sys
 from collections.abc import Iterator
 from pathlib import Path
@@ -117,3 +118,20 @@ def test_the_cli_on_ray(ray_pids: set[int], capsys: pytest.CaptureFixture[str]) 
     assert main(argv) == 0
     (row,) = json.loads(capsys.readouterr().out)["rows"]
     assert row["error"] is None and row["cycle"] == "us06" and row["fuel_g"] > 0
+
+
+def test_a_driver_in_another_process_sweeps_on_the_cluster_by_address(ray_pids: set[int]) -> None:
+    import ray
+
+    address = ray.get_runtime_context().gcs_address  # this module's instance, as a cluster
+    argv = ["sweep", "--cycle", "us06", "--strategy", "baseline", "--engine", "ray"]
+    done = subprocess.run(
+        [sys.executable, "-m", "hev_em", *argv, "--address", address, "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr
+    (row,) = json.loads(done.stdout)["rows"]
+    (task,) = sweep_tasks(["us06"], [VEHICLE], ["baseline"])
+    assert_rows_equal_single_runs([task], [json.loads(json.dumps(row))])

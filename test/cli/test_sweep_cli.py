@@ -63,6 +63,8 @@ def test_out_writes_rows_as_json_and_csv(
         (["--cycle", "nosuchcycle"], "nosuchcycle: neither a bundled cycle"),
         (["--vehicle", "/nonexistent/car.yaml"], "/nonexistent/car.yaml: cannot read"),
         (["--address", "127.0.0.1:1"], "--address applies to --engine ray only"),
+        (["--engine", "ray", "--address", "127.0.0.1:1"], "127.0.0.1:1: no Ray head there"),
+        (["--engine", "ray", "--address", "nohost"], "expected host:port"),
         (["--engine", "ray", "--workers", "2"], "--workers applies to --engine local only"),
     ],
 )
