@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import csv
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -89,3 +90,12 @@ def test_wall_s_is_the_run_itself(capsys: pytest.CaptureFixture[str]) -> None:
         obj = _json(capsys, argv)
         elapsed = time.perf_counter() - t0  # loading, building, the run, JSON
         assert 0.0 < obj["wall_s"] < elapsed, argv
+
+
+def test_ray_engine_without_ray_is_one_line(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` raises ImportError
+    assert main(["sweep", "--cycle", "us06", "--engine", "ray"]) == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert "--engine ray needs Ray: pip install -r requirements/ray.txt" in line
