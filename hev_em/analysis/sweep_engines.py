@@ -69,7 +69,7 @@ def _failed(exc: BaseException) -> Outcome:
 def _run_local(
     tasks: Sequence[SweepTask], worker: Worker, workers: int | None, tick: Callable[[], Any]
 ) -> dict[int, Outcome]:
-    n = min(len(tasks), workers or os.cpu_count() or 1)
+    n = min(len(tasks), workers or len(os.sched_getaffinity(0)))  # the cores this may use
     results: dict[int, Outcome] = {}
     if not tasks:
         return results
@@ -123,7 +123,10 @@ def ray_session(address: str | None) -> Iterator[Any]:
         host = _reachable(address)
         # a head on this host's loopback is reached as 127.0.0.1, not as the host's own IP
         ray = _import_ray(local=ipaddress.ip_address(host).is_loopback)
-        ray.init(address=address, log_to_driver=False, logging_level="WARNING")
+        try:
+            ray.init(address=address, log_to_driver=False, logging_level="WARNING")
+        except (ConnectionError, RuntimeError, ValueError) as exc:  # not a Ray head, or not ours
+            raise SweepError(f"--address {address}: {' '.join(str(exc).split())}") from None
     try:
         yield ray
     finally:
