@@ -1,0 +1,184 @@
+"""What a batch of runs of one drive shares: the per-step candidate table of each vehicle.
+
+A run's step depends on its state (E_s, lambda, the engine's state) only through
+
+* lambda, in the costs phi(P_s) - lambda P_s (51) and -lambda P_s (59), and the engine
+  state, in the start rules (E4)-(E6) and the plant's hold rules;
+* E_s, through the SOE window of Battery.p_s_limits_w alone: every topology (P-HEV,
+  P2, S-HEV, S/P-HEV) builds its limits_w, engine_off_limits_w and apply from that one
+  pair of bounds, and the rest of them (MG, engine, split) does not read E_s.
+
+So while the window does not bind (p_s_limits_w returns the battery's own terminal
+bounds, (40)), the law's candidates and the plant's realised flow at each of them are
+the same at every E_s: they are computed here once per step, by the model's and the law's
+own scalar functions at a reference E_s where the window does not bind
+(docs/batch.md; test/sim/test_batch.py checks the structure). hev_em.sim.batch reads
+them; where a run's step lies outside what the table answers, it runs the scalar code.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from hev_em.model.demand import Demand, DemandSeries
+from hev_em.model.topology import Actuators, Topology
+from hev_em.strategy.ecms import EcmsLaw
+from hev_em.strategy.modes import ModeSet
+
+FloatArray = npt.NDArray[np.float64]
+BoolArray = npt.NDArray[np.bool_]
+
+
+@dataclass(frozen=True)
+class StepTable:
+    """One step, for M vehicles: C engine-on candidates (padded: P_s 0, fuel inf, not ok)
+    and the two ends of the engine-off interval, each with the plant's realised flow."""
+
+    on_p_s_w: FloatArray  # (M, C) candidate P_s, in the law's order [lo, hi, kinks inside]
+    on_fuel_gps: FloatArray  # (M, C) phi at the candidate (inf: padding)
+    on_valid: BoolArray  # (M, C) a real candidate
+    on_flow_p_s_w: FloatArray  # (M, C) P_s the plant realises for that command
+    on_flow_fuel_gps: FloatArray  # (M, C) fuel rate it books
+    on_flow_ok: BoolArray  # (M, C) the plant applies it as it is (no projection, fallback)
+    on_ok: BoolArray  # (M,) S = 1 feasible
+    off_p_s_w: FloatArray  # (M, 2) engine-off interval ends (lo, hi)
+    off_flow_p_s_w: FloatArray  # (M, 2)
+    off_flow_fuel_gps: FloatArray  # (M, 2)
+    off_flow_ok: BoolArray  # (M, 2)
+    off_ok: BoolArray  # (M,) S = 0 feasible
+    shared: BoolArray  # (M,) the window is free at the row's E_s: it holds for any such E_s
+
+
+@dataclass(frozen=True)
+class DriveTable:
+    """The table of every step of one drive, and the vehicles' constants the batch uses."""
+
+    models: tuple[Topology, ...]
+    laws: tuple[EcmsLaw, ...]  # the law of each vehicle (its mode set)
+    modes: ModeSet | None
+    demand: DemandSeries
+    steps: tuple[Demand, ...]
+    rows: tuple[StepTable, ...]
+    p_s_lo_w: FloatArray  # (M,) battery's own P_s bounds (40): the window binds beyond them
+    p_s_hi_w: FloatArray
+    e_min_j: FloatArray  # (M,)
+    e_max_j: FloatArray
+    reference_e_s_j: FloatArray  # (M,) the E_s the table was computed at
+
+    @property
+    def n_models(self) -> int:
+        return len(self.models)
+
+
+def battery_bounds_w(model: Topology) -> tuple[float, float]:
+    """The battery's P_s bounds without the SOE window: terminal limits (40) through (24)."""
+    b = model.battery
+    return b.internal_from_terminal(b.p_b_min_w), b.internal_from_terminal(b.p_b_max_w)
+
+
+def window_free(model: Topology, e_s_j: float, dt_s: float) -> bool:
+    """Does the SOE window leave p_s_limits_w at the battery's own bounds at E_s?"""
+    return model.battery.p_s_limits_w(e_s_j, dt_s) == battery_bounds_w(model)
+
+
+def _finite(act: Actuators) -> bool:
+    return all(math.isfinite(x) for x in act)
+
+
+def _realised(
+    model: Topology, d: Demand, e_s_j: float, engine_on: bool, act: Actuators
+) -> tuple[float, float, bool]:
+    """(P_s, fuel) of the flow the plant applies for a command the rules allow; not ok
+    when Plant.step would go further (no flow in that state: projection or fallback)."""
+    if not _finite(act):
+        return 0.0, 0.0, False
+    applied = model.apply(d, e_s_j, engine_on, act)
+    if applied is None:
+        return 0.0, 0.0, False
+    flow = applied[0]
+    return flow.p_s_w, flow.fuel_rate_gps, True
+
+
+def _model_step(
+    model: Topology, law: EcmsLaw, d: Demand, e_ref: float
+) -> tuple[list[float], list[float], list[tuple[float, float, bool]], list, bool]:
+    """One vehicle, one step at E_s: the law's candidates and fuel, the realised flows,
+    the engine-off ends, and whether the window is free there."""
+    shared = window_free(model, e_ref, d.dt_s)
+    tick = model.engine_on_context(d)
+    interval = law.engine_on_interval_w(d, e_ref)
+    cands: list[float] = []
+    fuels: list[float] = []
+    flows: list[tuple[float, float, bool]] = []
+    if interval is not None:
+        cands = law.engine_on_candidates(d, interval[0], interval[1])
+        fuels = [tick.fuel_gps(p) for p in cands]
+        flows = [_realised(model, d, e_ref, True, model.actuators(d, True, p)) for p in cands]
+    off = law.engine_off_interval_w(d, e_ref)
+    ends = []
+    if off is not None:
+        ends = [
+            (p, *_realised(model, d, e_ref, False, model.actuators(d, False, p))) for p in off
+        ]
+    return cands, fuels, flows, ends, shared
+
+
+def step_row(
+    models: Sequence[Topology], laws: Sequence[EcmsLaw], d: Demand, e_s_j: Sequence[float]
+) -> StepTable:
+    """The table of one step for each vehicle at its E_s (the reference, or a run's own)."""
+    per = [_model_step(m, law, d, e) for m, law, e in zip(models, laws, e_s_j, strict=True)]
+    n, c = len(per), max([2] + [len(p[0]) for p in per])
+    on_p, on_f = np.zeros((n, c)), np.full((n, c), np.inf)
+    on_v = np.zeros((n, c), dtype=np.bool_)
+    fl_p, fl_f = np.zeros((n, c)), np.zeros((n, c))
+    fl_ok = np.zeros((n, c), dtype=np.bool_)
+    off_p, off_fp, off_ff = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
+    off_fok = np.zeros((n, 2), dtype=np.bool_)
+    off_ok, shared = np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_)
+    for i, (cands, fuels, flows, ends, ok) in enumerate(per):
+        k = len(cands)
+        on_p[i, :k], on_f[i, :k], on_v[i, :k] = cands, fuels, True
+        for j, (p_s, fuel, good) in enumerate(flows):
+            fl_p[i, j], fl_f[i, j], fl_ok[i, j] = p_s, fuel, good
+        if ends:
+            off_ok[i] = True
+            for j, (p, p_s, fuel, good) in enumerate(ends):
+                off_p[i, j], off_fp[i, j], off_ff[i, j], off_fok[i, j] = p, p_s, fuel, good
+        shared[i] = ok
+    return StepTable(
+        on_p, on_f, on_v, fl_p, fl_f, fl_ok, on_v[:, 0].copy(),
+        off_p, off_fp, off_ff, off_fok, off_ok, shared,
+    )  # fmt: skip
+
+
+def prepare(
+    models: Topology | Sequence[Topology], demand: DemandSeries, modes: ModeSet | None = None
+) -> DriveTable:
+    """The table of `demand` for each vehicle, by the law's and the model's own functions."""
+    ms = (models,) if not isinstance(models, Sequence) else tuple(models)
+    if not ms:
+        raise ValueError("a batch needs at least one vehicle")
+    laws = tuple(EcmsLaw(m, modes) for m in ms)
+    e_ref = [0.5 * (m.battery.e_min_j + m.battery.e_max_j) for m in ms]
+    steps = tuple(demand.steps())
+    rows = tuple(step_row(ms, laws, d, e_ref) for d in steps)
+    bounds = np.array([battery_bounds_w(m) for m in ms], dtype=np.float64).reshape(-1, 2)
+    return DriveTable(
+        ms,
+        laws,
+        modes,
+        demand,
+        steps,
+        rows,
+        bounds[:, 0].copy(),
+        bounds[:, 1].copy(),
+        np.array([m.battery.e_min_j for m in ms]),
+        np.array([m.battery.e_max_j for m in ms]),
+        np.array(e_ref),
+    )
