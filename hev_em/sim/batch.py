@@ -25,11 +25,20 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
+from numba import njit
 
-from hev_em.model.demand import DemandSeries
+from hev_em.model.demand import Demand, DemandSeries
 from hev_em.model.engine_state import TIME_TOL_S, EngineState, StartRules
 from hev_em.model.topology import Topology
-from hev_em.sim.batch_table import DriveTable, StepTable, prepare, step_row
+from hev_em.sim.batch_table import (
+    DriveTable,
+    StepTable,
+    prepare,
+    realised_flow,
+    stack_rows,
+    step_row,
+    unknown_flows,
+)
 from hev_em.sim.plant import Plant
 from hev_em.strategy.controller import EcmsStrategy, pi_lambda_from_config
 from hev_em.strategy.ecms import TIE_TOL_GPS
@@ -146,86 +155,79 @@ class _Runs:
         self.on0 = np.array([p.engine.on for p in self.plants])[self.mid]
 
 
-def _least_cost(
-    cost: FloatArray, p_s: FloatArray, valid: npt.NDArray[np.bool_]
-) -> tuple[npt.NDArray[np.intp], FloatArray]:
-    """The law's pass over the candidates (ecms.EcmsLaw.solve_engine_on), row by row:
-    a candidate replaces the best when cheaper by more than TIE_TOL_GPS, or within it and
-    of smaller (|P_s|, P_s)."""
-    rows = np.arange(cost.shape[0])
-    j = np.zeros(cost.shape[0], dtype=np.intp)
-    best, bp = cost[:, 0].copy(), p_s[:, 0].copy()
-    for c in range(1, cost.shape[1]):
-        x, p = cost[:, c], p_s[:, c]
-        better = x < best - TIE_TOL_GPS
-        a, b = np.abs(p), np.abs(bp)
-        smaller = (a < b) | ((a == b) & (p < bp))
-        upd = valid[:, c] & (better | ((x <= best + TIE_TOL_GPS) & smaller))
-        best, bp, j = np.where(upd, x, best), np.where(upd, p, bp), np.where(upd, c, j)
-    return j, cost[rows, j]
+@njit(cache=True)
+def _choose(ri, lam, on, for_s, row, rc, out):  # type: ignore[no-untyped-def]  # noqa: ANN001
+    """The law's decision for every run whose row index ri >= 0, written as the scalar code
+    is: EcmsLaw.solve_engine_on's pass (51)-(53) with its tie rule, solve_engine_off (59),
+    then decide (61) or StartAwareLaw.decide (E4)-(E6). rule_ok False: the law falls back,
+    or its command switches the engine inside a minimum time (the plant's hold rules)."""
+    on_p, on_f, on_v, _, _, _, on_ok, off_p, _, _, _, off_ok = row
+    free, stop_after, start_after, pen_stop, pen_start = rc
+    eng_out, cand_out, side_out, rule_ok = out
+    for r in range(ri.size):
+        i = ri[r]
+        if i < 0:
+            rule_ok[r] = False
+            continue
+        lam_r, prev = lam[r], on[r]
+        has_on, has_off = on_ok[i], off_ok[i]
+        best_c, best_p, bj = 0.0, 0.0, 0
+        if has_on:
+            for c in range(on_p.shape[1]):
+                if not on_v[i, c]:
+                    break  # padding
+                p = on_p[i, c]
+                cost = on_f[i, c] - lam_r * p
+                if c == 0 or cost < best_c - TIE_TOL_GPS:
+                    best_c, best_p, bj = cost, p, c
+                elif cost <= best_c + TIE_TOL_GPS and (
+                    abs(p) < abs(best_p) or (abs(p) == abs(best_p) and p < best_p)
+                ):
+                    best_c, best_p, bj = cost, p, c
+        side = 1 if lam_r >= 0.0 else 0
+        cost_off = -lam_r * off_p[i, side]
+        may = for_s[r] >= (stop_after[r] if prev else start_after[r])
+        if free[r]:
+            eng = not (has_off and (not has_on or cost_off < best_c))
+        elif not may:
+            eng = prev if (has_on if prev else has_off) else not prev
+        elif has_on and has_off:
+            eng = not (cost_off + pen_stop[r] < best_c) if prev else best_c + pen_start[r] < cost_off
+        else:
+            eng = not has_off
+        eng_out[r], cand_out[r], side_out[r] = eng, bj, side
+        rule_ok[r] = (has_on or has_off) and (eng == prev or may)
 
 
-def _engine_on(
-    row: StepTable, mid: npt.NDArray[np.intp], lam: FloatArray
-) -> tuple[npt.NDArray[np.intp], FloatArray]:
-    """Index and cost of the law's engine-on candidate of each run (51)-(53).
-
-    Where one candidate is cheaper than every other by more than 2 TIE_TOL_GPS the pass
-    of the law ends on it whatever the order, so the argmin is its answer; the other rows
-    (ties, an interval of one point) take the law's pass itself."""
-    cp, cf = row.on_p_s_w[mid], row.on_fuel_gps[mid]
-    cost = cf - lam[:, None] * cp  # phi - lambda * P_s (51); padding: inf
-    j = np.argmin(cost, axis=1)
-    rows = np.arange(cost.shape[0])
-    best = cost[rows, j]
-    near = np.count_nonzero(cost <= (best + 2.0 * TIE_TOL_GPS)[:, None], axis=1) > 1
-    near &= row.on_ok[mid]
-    if near.any():
-        jn, bn = _least_cost(cost[near], cp[near], row.on_valid[mid[near]])
-        j[near], best[near] = jn, bn
-    return j, best
-
-
-@dataclass(frozen=True)
-class _Step:
-    """What the table says a step does for some runs."""
-
-    on: npt.NDArray[np.bool_]  # S of the step
-    p_s_w: FloatArray  # realised
-    fuel_rate_gps: FloatArray
-    ok: npt.NDArray[np.bool_]  # False: the scalar code must do it
-
-
-def _decide(
-    row: StepTable,
-    mid: npt.NDArray[np.intp],
-    lam: FloatArray,
-    on: npt.NDArray[np.bool_],
-    for_s: FloatArray,
-    rc: _Runs,
-    sel: npt.NDArray[np.intp] | slice,
-) -> _Step:
-    """The law (61) or (E4)-(E6) and the plant's flow, for the runs `sel` (row index mid)."""
-    j, cost_on = _engine_on(row, mid, lam)
-    on_ok, off_ok = row.on_ok[mid], row.off_ok[mid]
-    side = (lam >= 0.0).astype(np.intp)  # (59): the end lambda prefers
-    cost_off = -lam * row.off_p_s_w[mid, side]
-    free_on = ~(off_ok & (~on_ok | (cost_off < cost_on)))  # (61), engine on at a tie
-    may_switch = np.where(on, for_s >= rc.stop_after[sel], for_s >= rc.start_after[sel])
-    pen = np.where(on, rc.pen_stop[sel], rc.pen_start[sel])
-    switch = np.where(on, cost_off + pen < cost_on, cost_on + pen < cost_off)  # (E5), (E4)
-    rules_on = np.where(
-        ~may_switch,
-        np.where(np.where(on, on_ok, off_ok), on, ~on),  # (E6): the held branch if feasible
-        np.where(on_ok & off_ok, switch != on, ~off_ok),
-    )
-    new_on = np.where(rc.free[sel], free_on, rules_on)
-    # scalar code: the law's fallback, a switch inside a minimum time, a projected command
-    ok = (on_ok | off_ok) & ((new_on == on) | may_switch)
-    ok &= np.where(new_on, row.on_flow_ok[mid, j], row.off_flow_ok[mid, side])
-    p_s = np.where(new_on, row.on_flow_p_s_w[mid, j], row.off_flow_p_s_w[mid, side])
-    rate = np.where(new_on, row.on_flow_fuel_gps[mid, j], row.off_flow_fuel_gps[mid, side])
-    return _Step(new_on, p_s, rate, ok)
+@njit(cache=True)
+def _advance(ri, choice, dt, state, row, start_fuel, out):  # type: ignore[no-untyped-def]  # noqa: ANN001
+    """Plant.step for the chosen commands, from the row's realised flows: (25), fuel and
+    start fuel, StartRules.advance. ok False: the scalar code does the run's step."""
+    eng_in, cand, side_in, rule_ok = choice
+    on, for_s, e_s, fuel, starts = state
+    _, _, _, fl_p, fl_f, fl_ok, _, _, off_fp, off_ff, off_fok, _ = row
+    new_on, new_for, new_e_s, new_fuel, new_starts, p_s_out, rate_out, ok_out = out
+    for r in range(ri.size):
+        i = ri[r]
+        if i < 0 or not rule_ok[r]:
+            ok_out[r] = False
+            continue
+        eng, prev = eng_in[r], on[r]
+        if eng:
+            j = cand[r]
+            p_s, rate, good = fl_p[i, j], fl_f[i, j], fl_ok[i, j]
+        else:
+            j = side_in[r]
+            p_s, rate, good = off_fp[i, j], off_ff[i, j], off_fok[i, j]
+        ok_out[r] = good
+        start = eng and not prev
+        f = fuel[r] + rate * dt
+        if start and start_fuel[r] != 0.0:
+            f = f + start_fuel[r]
+        new_on[r], new_fuel[r], new_e_s[r] = eng, f, e_s[r] + p_s * dt
+        new_for[r] = for_s[r] + dt if eng == prev else dt
+        new_starts[r] = starts[r] + 1 if start else starts[r]
+        p_s_out[r], rate_out[r] = p_s, rate
 
 
 def simulate_batch(
@@ -253,7 +255,7 @@ def simulate_batch(
 
 def _own_rows(
     table: DriveTable, k: int, rc: _Runs, idx: npt.NDArray[np.intp], e_s: FloatArray
-) -> list[tuple[StepTable, npt.NDArray[np.intp]]]:
+) -> list[tuple[StepTable, npt.NDArray[np.intp], float]]:
     """Rows at the runs' own E_s, for the runs of `idx` (window binding) that share one
     E_s with another (a run held at the window's end: E_s = E_min or E_max exactly)."""
     out = []
@@ -265,32 +267,66 @@ def _own_rows(
         )
         for g in np.flatnonzero(counts >= 2).tolist():
             e = float(values[g])
-            row = step_row([table.models[m]], [table.laws[m]], d, [e])
-            out.append((row, runs_m[inverse == g]))
+            row = step_row([table.models[m]], [table.laws[m]], d, [e], with_flows=False)
+            unknown_flows(row)
+            out.append((row, runs_m[inverse == g], e))
     return out
+
+
+def _fill_flows(
+    table: DriveTable,
+    d: Demand,
+    row: StepTable,
+    arrays: tuple[npt.NDArray[np.generic], ...],
+    sources: list[tuple[int, float]],
+    ri: npt.NDArray[np.intp],
+    choice: tuple[npt.NDArray[np.generic], ...],
+) -> None:
+    """The realised flow of each command chosen this step and not yet known (NaN), by
+    batch_table.realised_flow at the row's E_s; a reference row keeps it for later runs."""
+    eng, cand, side, rule_ok = choice
+    on_p, _, _, fl_p, fl_f, fl_ok, _, off_p, off_fp, off_ff, off_fok, _ = arrays
+    c = on_p.shape[1]
+    use = (ri >= 0) & rule_ok.astype(np.bool_)
+    slot = np.where(eng, cand, c + side)
+    flat = np.where(eng, fl_p[ri, cand], off_fp[ri, side])
+    need = use & np.isnan(flat)
+    if not need.any():
+        return
+    for code in np.unique(ri[need] * (c + 2) + slot[need]).tolist():
+        i, j = divmod(code, c + 2)
+        m, e_s = sources[i]
+        model = table.models[m]
+        on = j < c
+        p = on_p[i, j] if on else off_p[i, j - c]
+        got = realised_flow(model, d, e_s, on, model.actuators(d, on, float(p)))
+        targets = [arrays, row.arrays()] if i < table.n_models else [arrays]
+        for t in targets:
+            if on:
+                t[3][i, j], t[4][i, j], t[5][i, j] = got
+            else:
+                t[8][i, j - c], t[9][i, j - c], t[10][i, j - c] = got
 
 
 def _loop(table: DriveTable, rc: _Runs) -> BatchResult:
     """The step loop (module doc)."""
     n, k_steps = rc.mid.size, len(table.steps)
     mid = rc.mid
-    e_s, fuel = rc.e_s0.copy(), np.zeros(n)
-    on, for_s = rc.on0.copy(), rc.for_s0.copy()
-    starts = np.zeros(n, dtype=np.int64)
+    state = (rc.on0.copy(), rc.for_s0.copy(), rc.e_s0.copy(), np.zeros(n), np.zeros(n, np.int64))
+    spare = tuple(a.copy() for a in state)
     integ = np.zeros(n)
-    scalar = np.zeros(n, dtype=np.int64)
-    held = np.zeros(n, dtype=np.int64)
-    broken = np.zeros(n, dtype=np.int64)
-    rec_p = np.empty((k_steps, n))
-    rec_f = np.empty((k_steps, n))
+    scalar, held, broken = (np.zeros(n, dtype=np.int64) for _ in range(3))
+    rec_p, rec_f, rec_lam = np.empty((k_steps, n)), np.empty((k_steps, n)), np.empty((k_steps, n))
     rec_on = np.empty((k_steps, n), dtype=np.bool_)
-    rec_lam = np.empty((k_steps, n))
+    ok = np.empty(n, dtype=np.bool_)
+    choice = (np.empty(n, np.bool_), np.empty(n, np.intp), np.empty(n, np.intp), np.empty(n, np.bool_))
+    consts = (rc.free, rc.stop_after, rc.start_after, rc.pen_stop, rc.pen_start)
+    ref_sources = [(m, float(e)) for m, e in enumerate(table.reference_e_s_j)]
     any_pi = bool(rc.is_pi.any())
-    everyone = slice(None)
     for k, (d, row) in enumerate(zip(table.steps, table.rows, strict=True)):
         dt = d.dt_s
-        lam = rc.lam0
-        integ_before = integ
+        on, for_s, e_s, fuel, starts = state
+        lam, integ_before = rc.lam0, integ
         if any_pi:  # (71): lambda_k, then I_{k+1} unless winding up
             v = d.speed_mps
             err = rc.soe_ref - rc.kin * v * v - e_s / rc.e_cap
@@ -299,26 +335,23 @@ def _loop(table: DriveTable, rc: _Runs) -> BatchResult:
             wind = ((raw > rc.lam_max) & (err > 0.0)) | ((raw < rc.lam_min) & (err < 0.0))
             integ = np.where(rc.is_pi & ~wind, integ + err * dt, integ)
             lam = np.where(rc.is_pi, lam_pi, rc.lam0)
-        step = _decide(row, mid, lam, on, for_s, rc, everyone)
-        new_on, p_s, rate, ok = step.on, step.p_s_w, step.fuel_rate_gps, step.ok
-        binds = (
-            ((rc.e_min - e_s) / dt > rc.p_s_lo)  # the SOE window binds: not the table's row
-            | ((rc.e_max - e_s) / dt < rc.p_s_hi)
-            | ~row.shared[mid]
-        )
-        ok &= ~binds
+        binds = (  # the SOE window binds: not the table's row
+            ((rc.e_min - e_s) / dt > rc.p_s_lo) | ((rc.e_max - e_s) / dt < rc.p_s_hi)
+        ) | ~row.shared[mid]
+        ri, arrays, sources = mid, row.arrays(), ref_sources
         if binds.any():
-            for own, sel in _own_rows(table, k, rc, np.flatnonzero(binds), e_s):
-                zero = np.zeros(sel.size, dtype=np.intp)
-                got = _decide(own, zero, lam[sel], on[sel], for_s[sel], rc, sel)
-                new_on[sel], p_s[sel], rate[sel], ok[sel] = got.on, got.p_s_w, got.fuel_rate_gps, got.ok
-        # the plant (25), fuel, start fuel, engine state
-        start = new_on & ~on
-        new_fuel = fuel + rate * dt
-        new_fuel = np.where(start & (rc.start_fuel != 0.0), new_fuel + rc.start_fuel, new_fuel)
-        new_for = np.where(new_on == on, for_s + dt, dt)
-        new_e_s = e_s + p_s * dt
-        new_starts = starts + start
+            ri = np.where(binds, -1, mid)
+            own = _own_rows(table, k, rc, np.flatnonzero(binds), e_s)
+            if own:
+                arrays = stack_rows([row] + [o for o, _, _ in own])
+                sources = ref_sources + [(int(rc.mid[sel[0]]), e) for _, sel, e in own]
+                for g, (_, sel, _) in enumerate(own):
+                    ri[sel] = table.n_models + g
+        _choose(ri, lam, on, for_s, arrays, consts, choice)
+        _fill_flows(table, d, row, arrays, sources, ri, choice)
+        nxt = spare
+        _advance(ri, choice, dt, state, arrays, rc.start_fuel, (*nxt, rec_p[k], rec_f[k], ok))
+        new_on, new_for, new_e_s, new_fuel, new_starts = nxt
         for r in np.flatnonzero(~ok).tolist():
             st, plant = rc.strategies[r], rc.plants[mid[r]]
             plant.e_s_j, plant.fuel_total_g = float(e_s[r]), float(fuel[r])
@@ -333,17 +366,18 @@ def _loop(table: DriveTable, rc: _Runs) -> BatchResult:
             new_e_s[r], new_fuel[r] = plant.e_s_j, plant.fuel_total_g
             new_on[r], new_for[r] = plant.engine.on, plant.engine.for_s
             new_starts[r] = plant.engine_starts
-            p_s[r], rate[r] = s.flow.p_s_w, s.flow.fuel_rate_gps
+            rec_p[k, r], rec_f[k, r] = s.flow.p_s_w, s.flow.fuel_rate_gps
             scalar[r] += 1
             held[r] += plant.held_steps
             broken[r] += plant.broken_steps
-        e_s, fuel, on, for_s, starts = new_e_s, new_fuel, new_on, new_for, new_starts
-        rec_p[k], rec_f[k], rec_on[k], rec_lam[k] = p_s, rate, on, lam
+        spare, state = state, nxt
+        rec_on[k], rec_lam[k] = new_on, lam
+    on, for_s, e_s, fuel, starts = state
     return BatchResult(
-        fuel,
-        e_s,
+        fuel.copy(),
+        e_s.copy(),
         e_s / rc.e_cap,
-        starts,
+        starts.copy(),
         np.ascontiguousarray(rec_p.T),
         np.ascontiguousarray(rec_on.T),
         np.ascontiguousarray(rec_f.T),

@@ -53,6 +53,39 @@ class StepTable:
     off_ok: BoolArray  # (M,) S = 0 feasible
     shared: BoolArray  # (M,) the window is free at the row's E_s: it holds for any such E_s
 
+    def arrays(self) -> tuple[npt.NDArray[np.generic], ...]:
+        """The fields the batch kernel reads, in field order (shared left out)."""
+        return (
+            self.on_p_s_w, self.on_fuel_gps, self.on_valid, self.on_flow_p_s_w,
+            self.on_flow_fuel_gps, self.on_flow_ok, self.on_ok, self.off_p_s_w,
+            self.off_flow_p_s_w, self.off_flow_fuel_gps, self.off_flow_ok, self.off_ok,
+        )  # fmt: skip
+
+
+def unknown_flows(row: StepTable) -> None:
+    """Mark every realised flow of a row prepared without flows as not yet known (NaN)."""
+    row.on_flow_p_s_w.fill(np.nan)
+    row.off_flow_p_s_w.fill(np.nan)
+
+
+def stack_rows(rows: Sequence[StepTable]) -> tuple[npt.NDArray[np.generic], ...]:
+    """The arrays() of several rows, one under the other (candidates padded as in step_row)."""
+    c = max(r.on_p_s_w.shape[1] for r in rows)
+    m = sum(r.on_ok.size for r in rows)
+    pads = (0.0, np.inf, False, 0.0, 0.0, False)  # the engine-on (M, C) fields
+    out = []
+    for f, parts in enumerate(zip(*(r.arrays() for r in rows), strict=True)):
+        if f < len(pads):
+            a = np.full((m, c), pads[f], dtype=parts[0].dtype)
+            i = 0
+            for part in parts:
+                a[i : i + part.shape[0], : part.shape[1]] = part
+                i += part.shape[0]
+            out.append(a)
+        else:
+            out.append(np.concatenate(parts))
+    return tuple(out)
+
 
 @dataclass(frozen=True)
 class DriveTable:
@@ -90,7 +123,7 @@ def _finite(act: Actuators) -> bool:
     return all(math.isfinite(x) for x in act)
 
 
-def _realised(
+def realised_flow(
     model: Topology, d: Demand, e_s_j: float, engine_on: bool, act: Actuators
 ) -> tuple[float, float, bool]:
     """(P_s, fuel) of the flow the plant applies for a command the rules allow; not ok
@@ -105,10 +138,11 @@ def _realised(
 
 
 def _model_step(
-    model: Topology, law: EcmsLaw, d: Demand, e_ref: float
+    model: Topology, law: EcmsLaw, d: Demand, e_ref: float, with_flows: bool
 ) -> tuple[list[float], list[float], list[tuple[float, float, bool]], list, bool]:
-    """One vehicle, one step at E_s: the law's candidates and fuel, the realised flows,
-    the engine-off ends, and whether the window is free there."""
+    """One vehicle, one step at E_s: the law's candidates and fuel, the realised flows
+    (without with_flows: none, each one not ok), the engine-off ends, and whether the
+    window is free there."""
     shared = window_free(model, e_ref, d.dt_s)
     tick = model.engine_on_context(d)
     interval = law.engine_on_interval_w(d, e_ref)
@@ -118,21 +152,34 @@ def _model_step(
     if interval is not None:
         cands = law.engine_on_candidates(d, interval[0], interval[1])
         fuels = [tick.fuel_gps(p) for p in cands]
-        flows = [_realised(model, d, e_ref, True, model.actuators(d, True, p)) for p in cands]
+        if with_flows:
+            flows = [
+                realised_flow(model, d, e_ref, True, model.actuators(d, True, p)) for p in cands
+            ]
     off = law.engine_off_interval_w(d, e_ref)
     ends = []
-    if off is not None:
+    if off is not None and not with_flows:
+        ends = [(p, 0.0, 0.0, False) for p in off]
+    elif off is not None:
         ends = [
-            (p, *_realised(model, d, e_ref, False, model.actuators(d, False, p))) for p in off
+            (p, *realised_flow(model, d, e_ref, False, model.actuators(d, False, p))) for p in off
         ]
     return cands, fuels, flows, ends, shared
 
 
 def step_row(
-    models: Sequence[Topology], laws: Sequence[EcmsLaw], d: Demand, e_s_j: Sequence[float]
+    models: Sequence[Topology],
+    laws: Sequence[EcmsLaw],
+    d: Demand,
+    e_s_j: Sequence[float],
+    with_flows: bool = True,
 ) -> StepTable:
-    """The table of one step for each vehicle at its E_s (the reference, or a run's own)."""
-    per = [_model_step(m, law, d, e) for m, law, e in zip(models, laws, e_s_j, strict=True)]
+    """The table of one step for each vehicle at its E_s (the reference, or a run's own;
+    without with_flows the caller fills the flows it needs with realised_flow)."""
+    per = [
+        _model_step(m, law, d, e, with_flows)
+        for m, law, e in zip(models, laws, e_s_j, strict=True)
+    ]
     n, c = len(per), max([2] + [len(p[0]) for p in per])
     on_p, on_f = np.zeros((n, c)), np.full((n, c), np.inf)
     on_v = np.zeros((n, c), dtype=np.bool_)
@@ -167,7 +214,9 @@ def prepare(
     laws = tuple(EcmsLaw(m, modes) for m in ms)
     e_ref = [0.5 * (m.battery.e_min_j + m.battery.e_max_j) for m in ms]
     steps = tuple(demand.steps())
-    rows = tuple(step_row(ms, laws, d, e_ref) for d in steps)
+    rows = tuple(step_row(ms, laws, d, e_ref, with_flows=False) for d in steps)
+    for row in rows:
+        unknown_flows(row)  # filled by the batch as its runs choose them
     bounds = np.array([battery_bounds_w(m) for m in ms], dtype=np.float64).reshape(-1, 2)
     return DriveTable(
         ms,
