@@ -35,9 +35,7 @@ from hev_em.sim.batch_table import (
     StepTable,
     prepare,
     realised_flow,
-    stack_rows,
-    step_row,
-    unknown_flows,
+    extend_row,
 )
 from hev_em.sim.plant import Plant
 from hev_em.strategy.controller import EcmsStrategy, pi_lambda_from_config
@@ -167,7 +165,7 @@ def _choose(ri, lam, on, for_s, row, rc, out):  # type: ignore[no-untyped-def]  
     for r in range(ri.size):
         i = ri[r]
         if i < 0:
-            rule_ok[r] = False
+            eng_out[r], cand_out[r], side_out[r], rule_ok[r] = False, 0, 0, False
             continue
         lam_r, prev = lam[r], on[r]
         has_on, has_off = on_ok[i], off_ok[i]
@@ -253,23 +251,18 @@ def simulate_batch(
     return _loop(table, rc)
 
 
-def _own_rows(
-    table: DriveTable, k: int, rc: _Runs, idx: npt.NDArray[np.intp], e_s: FloatArray
-) -> list[tuple[StepTable, npt.NDArray[np.intp], float]]:
-    """Rows at the runs' own E_s, for the runs of `idx` (window binding) that share one
-    E_s with another (a run held at the window's end: E_s = E_min or E_max exactly)."""
+def _own_points(
+    rc: _Runs, idx: npt.NDArray[np.intp], e_s: FloatArray
+) -> list[tuple[tuple[int, float], npt.NDArray[np.intp]]]:
+    """The (vehicle, E_s) that two or more of the runs `idx` (window binding) share, with
+    those runs: a run held at the window's end (E_s = E_min or E_max exactly), runs of the
+    same trajectory. A row at that E_s answers them all exactly."""
     out = []
-    d = table.steps[k]
     for m in np.unique(rc.mid[idx]).tolist():
         runs_m = idx[rc.mid[idx] == m]
-        values, inverse, counts = np.unique(
-            e_s[runs_m], return_inverse=True, return_counts=True
-        )
+        values, inverse, counts = np.unique(e_s[runs_m], return_inverse=True, return_counts=True)
         for g in np.flatnonzero(counts >= 2).tolist():
-            e = float(values[g])
-            row = step_row([table.models[m]], [table.laws[m]], d, [e], with_flows=False)
-            unknown_flows(row)
-            out.append((row, runs_m[inverse == g], e))
+            out.append(((m, float(values[g])), runs_m[inverse == g]))
     return out
 
 
@@ -287,13 +280,14 @@ def _fill_flows(
     eng, cand, side, rule_ok = choice
     on_p, _, _, fl_p, fl_f, fl_ok, _, off_p, off_fp, off_ff, off_fok, _ = arrays
     c = on_p.shape[1]
-    use = (ri >= 0) & rule_ok.astype(np.bool_)
-    slot = np.where(eng, cand, c + side)
-    flat = np.where(eng, fl_p[ri, cand], off_fp[ri, side])
-    need = use & np.isnan(flat)
+    use = np.flatnonzero((ri >= 0) & rule_ok)
+    i_use, e_use = ri[use], eng[use]
+    flat = np.where(e_use, fl_p[i_use, cand[use]], off_fp[i_use, side[use]])
+    need = np.isnan(flat)
     if not need.any():
         return
-    for code in np.unique(ri[need] * (c + 2) + slot[need]).tolist():
+    slot = np.where(e_use, cand[use], c + side[use])
+    for code in np.unique(i_use[need] * (c + 2) + slot[need]).tolist():
         i, j = divmod(code, c + 2)
         m, e_s = sources[i]
         model = table.models[m]
@@ -341,11 +335,12 @@ def _loop(table: DriveTable, rc: _Runs) -> BatchResult:
         ri, arrays, sources = mid, row.arrays(), ref_sources
         if binds.any():
             ri = np.where(binds, -1, mid)
-            own = _own_rows(table, k, rc, np.flatnonzero(binds), e_s)
+            own = _own_points(rc, np.flatnonzero(binds), e_s)
             if own:
-                arrays = stack_rows([row] + [o for o, _, _ in own])
-                sources = ref_sources + [(int(rc.mid[sel[0]]), e) for _, sel, e in own]
-                for g, (_, sel, _) in enumerate(own):
+                points = [pt for pt, _ in own]
+                arrays = extend_row(row, table.models, table.laws, d, points)
+                sources = ref_sources + points
+                for g, (_, sel) in enumerate(own):
                     ri[sel] = table.n_models + g
         _choose(ri, lam, on, for_s, arrays, consts, choice)
         _fill_flows(table, d, row, arrays, sources, ri, choice)

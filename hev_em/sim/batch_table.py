@@ -68,22 +68,33 @@ def unknown_flows(row: StepTable) -> None:
     row.off_flow_p_s_w.fill(np.nan)
 
 
-def stack_rows(rows: Sequence[StepTable]) -> tuple[npt.NDArray[np.generic], ...]:
-    """The arrays() of several rows, one under the other (candidates padded as in step_row)."""
-    c = max(r.on_p_s_w.shape[1] for r in rows)
-    m = sum(r.on_ok.size for r in rows)
-    pads = (0.0, np.inf, False, 0.0, 0.0, False)  # the engine-on (M, C) fields
+def extend_row(
+    row: StepTable, models: Sequence[Topology], laws: Sequence[EcmsLaw], d: Demand,
+    points: Sequence[tuple[int, float]],
+) -> tuple[npt.NDArray[np.generic], ...]:  # fmt: skip
+    """The arrays() of `row` with one row more for each (vehicle, E_s) of `points`: the
+    law's candidates and engine-off ends at that E_s, their flows not yet known (NaN)."""
+    per = [_model_step(models[m], laws[m], d, e, False) for m, e in points]
+    m0, c0 = row.on_p_s_w.shape
+    c = max([c0] + [len(p[0]) for p in per])
+    n = m0 + len(per)
+    pads = (0.0, np.inf, False, np.nan, 0.0, False, False, 0.0, np.nan, 0.0, False, False)
     out = []
-    for f, parts in enumerate(zip(*(r.arrays() for r in rows), strict=True)):
-        if f < len(pads):
-            a = np.full((m, c), pads[f], dtype=parts[0].dtype)
-            i = 0
-            for part in parts:
-                a[i : i + part.shape[0], : part.shape[1]] = part
-                i += part.shape[0]
-            out.append(a)
+    for f, a in enumerate(row.arrays()):
+        shape = (n, c) if f < 6 else (n, *a.shape[1:])
+        full = np.full(shape, pads[f], dtype=a.dtype)
+        if f < 6:
+            full[:m0, :c0] = a
         else:
-            out.append(np.concatenate(parts))
+            full[:m0] = a
+        out.append(full)
+    on_p, on_f, on_v, on_ok, off_p, off_ok = out[0], out[1], out[2], out[6], out[7], out[11]
+    for i, (cands, fuels, _, ends, _) in enumerate(per, start=m0):
+        k = len(cands)
+        on_p[i, :k], on_f[i, :k], on_v[i, :k], on_ok[i] = cands, fuels, True, k > 0
+        if ends:
+            off_ok[i] = True
+            off_p[i] = [p for p, *_ in ends]
     return tuple(out)
 
 
