@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -33,9 +34,9 @@ from hev_em.model.topology import Topology
 from hev_em.sim.batch_table import (
     DriveTable,
     StepTable,
+    extend_row,
     prepare,
     realised_flow,
-    extend_row,
 )
 from hev_em.sim.plant import Plant
 from hev_em.strategy.controller import EcmsStrategy, pi_lambda_from_config
@@ -45,6 +46,9 @@ from hev_em.strategy.modes import ModeSet
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
+IntpArray = npt.NDArray[np.intp]
+BoolArray = npt.NDArray[np.bool_]
+Arrays = tuple[npt.NDArray[Any], ...]  # the kernels' grouped arguments
 
 BATCH_STRATEGIES = ("ecms", "ecms-pi")
 
@@ -154,7 +158,15 @@ class _Runs:
 
 
 @njit(cache=True)
-def _choose(ri, lam, on, for_s, row, rc, out):  # type: ignore[no-untyped-def]  # noqa: ANN001
+def _choose(
+    ri: IntpArray,
+    lam: FloatArray,
+    on: BoolArray,
+    for_s: FloatArray,
+    row: Arrays,
+    rc: Arrays,
+    out: Arrays,
+) -> None:
     """The law's decision for every run whose row index ri >= 0, written as the scalar code
     is: EcmsLaw.solve_engine_on's pass (51)-(53) with its tie rule, solve_engine_off (59),
     then decide (61) or StartAwareLaw.decide (E4)-(E6). rule_ok False: the law falls back,
@@ -176,11 +188,11 @@ def _choose(ri, lam, on, for_s, row, rc, out):  # type: ignore[no-untyped-def]  
                     break  # padding
                 p = on_p[i, c]
                 cost = on_f[i, c] - lam_r * p
-                if c == 0 or cost < best_c - TIE_TOL_GPS:
-                    best_c, best_p, bj = cost, p, c
-                elif cost <= best_c + TIE_TOL_GPS and (
+                better = cost < best_c - TIE_TOL_GPS
+                tie = cost <= best_c + TIE_TOL_GPS and (
                     abs(p) < abs(best_p) or (abs(p) == abs(best_p) and p < best_p)
-                ):
+                )
+                if c == 0 or better or tie:
                     best_c, best_p, bj = cost, p, c
         side = 1 if lam_r >= 0.0 else 0
         cost_off = -lam_r * off_p[i, side]
@@ -190,7 +202,8 @@ def _choose(ri, lam, on, for_s, row, rc, out):  # type: ignore[no-untyped-def]  
         elif not may:
             eng = prev if (has_on if prev else has_off) else not prev
         elif has_on and has_off:
-            eng = not (cost_off + pen_stop[r] < best_c) if prev else best_c + pen_start[r] < cost_off
+            stop, start = cost_off + pen_stop[r] < best_c, best_c + pen_start[r] < cost_off
+            eng = not stop if prev else start
         else:
             eng = not has_off
         eng_out[r], cand_out[r], side_out[r] = eng, bj, side
@@ -198,7 +211,15 @@ def _choose(ri, lam, on, for_s, row, rc, out):  # type: ignore[no-untyped-def]  
 
 
 @njit(cache=True)
-def _advance(ri, choice, dt, state, row, start_fuel, out):  # type: ignore[no-untyped-def]  # noqa: ANN001
+def _advance(
+    ri: IntpArray,
+    choice: Arrays,
+    dt: float,
+    state: Arrays,
+    row: Arrays,
+    start_fuel: FloatArray,
+    out: Arrays,
+) -> None:
     """Plant.step for the chosen commands, from the row's realised flows: (25), fuel and
     start fuel, StartRules.advance. ok False: the scalar code does the run's step."""
     eng_in, cand, side_in, rule_ok = choice
@@ -270,10 +291,10 @@ def _fill_flows(
     table: DriveTable,
     d: Demand,
     row: StepTable,
-    arrays: tuple[npt.NDArray[np.generic], ...],
+    arrays: Arrays,
     sources: list[tuple[int, float]],
     ri: npt.NDArray[np.intp],
-    choice: tuple[npt.NDArray[np.generic], ...],
+    choice: Arrays,
 ) -> None:
     """The realised flow of each command chosen this step and not yet known (NaN), by
     batch_table.realised_flow at the row's E_s; a reference row keeps it for later runs."""
@@ -306,14 +327,25 @@ def _loop(table: DriveTable, rc: _Runs) -> BatchResult:
     """The step loop (module doc)."""
     n, k_steps = rc.mid.size, len(table.steps)
     mid = rc.mid
-    state = (rc.on0.copy(), rc.for_s0.copy(), rc.e_s0.copy(), np.zeros(n), np.zeros(n, np.int64))
-    spare = tuple(a.copy() for a in state)
+    state: Arrays = (
+        rc.on0.copy(),
+        rc.for_s0.copy(),
+        rc.e_s0.copy(),
+        np.zeros(n),
+        np.zeros(n, np.int64),
+    )
+    spare: Arrays = tuple(a.copy() for a in state)
     integ = np.zeros(n)
     scalar, held, broken = (np.zeros(n, dtype=np.int64) for _ in range(3))
     rec_p, rec_f, rec_lam = np.empty((k_steps, n)), np.empty((k_steps, n)), np.empty((k_steps, n))
     rec_on = np.empty((k_steps, n), dtype=np.bool_)
     ok = np.empty(n, dtype=np.bool_)
-    choice = (np.empty(n, np.bool_), np.empty(n, np.intp), np.empty(n, np.intp), np.empty(n, np.bool_))
+    choice = (
+        np.empty(n, np.bool_),
+        np.empty(n, np.intp),
+        np.empty(n, np.intp),
+        np.empty(n, np.bool_),
+    )
     consts = (rc.free, rc.stop_after, rc.start_after, rc.pen_stop, rc.pen_start)
     ref_sources = [(m, float(e)) for m, e in enumerate(table.reference_e_s_j)]
     any_pi = bool(rc.is_pi.any())

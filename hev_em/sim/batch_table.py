@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -53,7 +54,7 @@ class StepTable:
     off_ok: BoolArray  # (M,) S = 0 feasible
     shared: BoolArray  # (M,) the window is free at the row's E_s: it holds for any such E_s
 
-    def arrays(self) -> tuple[npt.NDArray[np.generic], ...]:
+    def arrays(self) -> tuple[npt.NDArray[Any], ...]:
         """The fields the batch kernel reads, in field order (shared left out)."""
         return (
             self.on_p_s_w, self.on_fuel_gps, self.on_valid, self.on_flow_p_s_w,
@@ -71,7 +72,7 @@ def unknown_flows(row: StepTable) -> None:
 def extend_row(
     row: StepTable, models: Sequence[Topology], laws: Sequence[EcmsLaw], d: Demand,
     points: Sequence[tuple[int, float]],
-) -> tuple[npt.NDArray[np.generic], ...]:  # fmt: skip
+) -> tuple[npt.NDArray[Any], ...]:  # fmt: skip
     """The arrays() of `row` with one row more for each (vehicle, E_s) of `points`: the
     law's candidates and engine-off ends at that E_s, their flows not yet known (NaN)."""
     per = [_model_step(models[m], laws[m], d, e, False) for m, e in points]
@@ -188,8 +189,7 @@ def step_row(
     """The table of one step for each vehicle at its E_s (the reference, or a run's own;
     without with_flows the caller fills the flows it needs with realised_flow)."""
     per = [
-        _model_step(m, law, d, e, with_flows)
-        for m, law, e in zip(models, laws, e_s_j, strict=True)
+        _model_step(m, law, d, e, with_flows) for m, law, e in zip(models, laws, e_s_j, strict=True)
     ]
     n, c = len(per), max([2] + [len(p[0]) for p in per])
     on_p, on_f = np.zeros((n, c)), np.full((n, c), np.inf)

@@ -122,9 +122,9 @@ def test_several_vehicles_of_one_topology_in_one_batch() -> None:
     ]
     demand = _drive("p_hev_midsize.yaml", "nedc", 0, 400)
     lam0 = base.strategy.lambda0_gpj
-    runs = [
-        BatchRun("ecms", lam0 * f, vehicle=v) for v in range(3) for f in (0.8, 1.0, 1.2)
-    ] + [BatchRun("ecms-pi", vehicle=v) for v in range(3)]
+    runs = [BatchRun("ecms", lam0 * f, vehicle=v) for v in range(3) for f in (0.8, 1.0, 1.2)] + [
+        BatchRun("ecms-pi", vehicle=v) for v in range(3)
+    ]
     res = simulate_batch(models, demand, runs)
     assert_runs_equal(models, demand, runs, res, list(range(len(runs))))
     assert res.fuel_g[1] != res.fuel_g[4]  # start costs change the run
@@ -194,4 +194,6 @@ def test_a_table_of_another_drive_is_refused() -> None:
     model = _model("p_hev_midsize.yaml")
     table = prepare(model, _drive("p_hev_midsize.yaml", "nedc", 0, 20))
     with pytest.raises(ValueError, match="another drive"):
-        simulate_batch(model, _drive("p_hev_midsize.yaml", "nedc", 0, 30), [BatchRun()], table=table)
+        simulate_batch(
+            model, _drive("p_hev_midsize.yaml", "nedc", 0, 30), [BatchRun()], table=table
+        )
