@@ -20,13 +20,13 @@ bit (docs/batch.md).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from functools import cache
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from numba import njit
 
 from hev_em.model.demand import Demand, DemandSeries
 from hev_em.model.engine_state import TIME_TOL_S, EngineState, StartRules
@@ -157,7 +157,6 @@ class _Runs:
         self.on0 = np.array([p.engine.on for p in self.plants])[self.mid]
 
 
-@njit(cache=True)
 def _choose(
     ri: IntpArray,
     lam: FloatArray,
@@ -210,7 +209,6 @@ def _choose(
         rule_ok[r] = (has_on or has_off) and (eng == prev or may)
 
 
-@njit(cache=True)
 def _advance(
     ri: IntpArray,
     choice: Arrays,
@@ -247,6 +245,19 @@ def _advance(
         new_for[r] = for_s[r] + dt if eng == prev else dt
         new_starts[r] = starts[r] + 1 if start else starts[r]
         p_s_out[r], rate_out[r] = p_s, rate
+
+
+@cache
+def _kernels() -> tuple[Callable[..., None], Callable[..., None]]:
+    """_choose and _advance compiled by numba on first use (importing this module does not
+    load numba). cache=True compiles them once per install, then loads them; where no cache
+    directory is writable (a read-only install without a home) each process compiles them."""
+    from numba import njit
+
+    try:
+        return njit(cache=True)(_choose), njit(cache=True)(_advance)
+    except RuntimeError:  # numba: "cannot cache function ...: no locator available"
+        return njit(_choose), njit(_advance)
 
 
 def simulate_batch(
@@ -349,6 +360,7 @@ def _loop(table: DriveTable, rc: _Runs) -> BatchResult:
     consts = (rc.free, rc.stop_after, rc.start_after, rc.pen_stop, rc.pen_start)
     ref_sources = [(m, float(e)) for m, e in enumerate(table.reference_e_s_j)]
     any_pi = bool(rc.is_pi.any())
+    choose, advance = _kernels()
     for k, (d, row) in enumerate(zip(table.steps, table.rows, strict=True)):
         dt = d.dt_s
         on, for_s, e_s, fuel, starts = state
@@ -374,10 +386,10 @@ def _loop(table: DriveTable, rc: _Runs) -> BatchResult:
                 sources = ref_sources + points
                 for g, (_, sel) in enumerate(own):
                     ri[sel] = table.n_models + g
-        _choose(ri, lam, on, for_s, arrays, consts, choice)
+        choose(ri, lam, on, for_s, arrays, consts, choice)
         _fill_flows(table, d, row, arrays, sources, ri, choice)
         nxt = spare
-        _advance(ri, choice, dt, state, arrays, rc.start_fuel, (*nxt, rec_p[k], rec_f[k], ok))
+        advance(ri, choice, dt, state, arrays, rc.start_fuel, (*nxt, rec_p[k], rec_f[k], ok))
         new_on, new_for, new_e_s, new_fuel, new_starts = nxt
         for r in np.flatnonzero(~ok).tolist():
             st, plant = rc.strategies[r], rc.plants[mid[r]]

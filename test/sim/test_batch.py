@@ -197,3 +197,23 @@ def test_a_table_of_another_drive_is_refused() -> None:
         simulate_batch(
             model, _drive("p_hev_midsize.yaml", "nedc", 0, 30), [BatchRun()], table=table
         )
+
+
+def test_without_a_writable_cache_the_kernels_compile_in_the_process(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A read-only install whose user has no home: numba finds no cache directory."""
+    from numba.core import caching
+
+    from hev_em.sim import batch
+
+    monkeypatch.setattr(caching.CacheImpl, "_locator_classes", [])
+    batch._kernels.cache_clear()
+    try:
+        model = _model("p_hev_midsize.yaml")
+        demand = _drive("p_hev_midsize.yaml", "nedc", 0, 120)
+        runs = _sweep(model, 2, 0.2)
+        res = simulate_batch(model, demand, runs)
+        assert_runs_equal([model], demand, runs, res, [0, 2])
+    finally:
+        batch._kernels.cache_clear()
