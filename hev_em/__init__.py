@@ -9,6 +9,8 @@ no ROS; the ROS nodes live in :mod:`hev_em.nodes` and :mod:`hev_em_sim` (README.
 __version__ = "0.1.0"
 
 from hev_em.api import (
+    BatchResult,
+    BatchRun,
     Cycle,
     DpResult,
     Run,
@@ -16,10 +18,13 @@ from hev_em.api import (
     load_cycle,
     load_vehicle,
     simulate,
+    simulate_batch,
     solve_dp,
 )
 
 __all__ = [
+    "BatchResult",
+    "BatchRun",
     "Cycle",
     "DpResult",
     "Run",
@@ -28,5 +33,6 @@ __all__ = [
     "load_cycle",
     "load_vehicle",
     "simulate",
+    "simulate_batch",
     "solve_dp",
 ]

@@ -24,6 +24,8 @@ from hev_em.model.factory import make_topology
 from hev_em.model.params import ConfigError, VehicleParams
 from hev_em.model.params import load_vehicle as _load_vehicle
 from hev_em.share import default_vehicle_path
+from hev_em.sim.batch import BatchResult, BatchRun
+from hev_em.sim.batch import simulate_batch as _simulate_batch
 from hev_em.sim.run import Run
 from hev_em.sim.sensor import SoeSensor
 from hev_em.sim.simulate import simulate as _simulate
@@ -91,7 +93,24 @@ def solve_dp(
     )
 
 
+def simulate_batch(
+    vehicles: VehicleParams | list[VehicleParams],
+    cycle: Cycle,
+    runs: list[BatchRun],
+    *,
+    soe0: float | None = None,
+) -> BatchResult:
+    """Many ecms/ecms-pi runs of `cycle` at once (lambda or PI-gain sweeps; BatchRun.vehicle
+    indexes `vehicles`, on the first one's drive), each equal to its simulate() (docs/batch.md)."""
+    vs = [vehicles] if isinstance(vehicles, VehicleParams) else list(vehicles)
+    if not vs:
+        raise ValueError("simulate_batch: no vehicle")
+    return _simulate_batch([make_topology(v) for v in vs], demand_series(vs[0], cycle), runs, soe0)
+
+
 __all__ = [
+    "BatchResult",
+    "BatchRun",
     "Cycle",
     "DpResult",
     "Run",
@@ -99,5 +118,6 @@ __all__ = [
     "load_cycle",
     "load_vehicle",
     "simulate",
+    "simulate_batch",
     "solve_dp",
 ]
