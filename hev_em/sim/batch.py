@@ -157,6 +157,45 @@ class _Runs:
         self.on0 = np.array([p.engine.on for p in self.plants])[self.mid]
 
 
+def _prelude(
+    ri: IntpArray,
+    pi: Arrays,
+    window: Arrays,
+    mid: IntpArray,
+    shared: BoolArray,
+    e_s: FloatArray,
+    integ: FloatArray,
+    v_mps: float,
+    dt: float,
+    out: Arrays,
+) -> int:
+    """lambda_k of every run, constant or PiLambda.update (71) (saturation, anti-windup) as
+    the scalar code computes it, and I_{k+1}; ri[r] = -1 where the SOE window binds at the
+    run's E_s ((B2) of docs/batch.md fails), else its vehicle's row. Returns how many bind."""
+    is_pi, lam0, k_p, k_i, soe_ref, kin, lam_min, lam_max, e_cap = pi
+    e_min, e_max, p_s_lo, p_s_hi = window
+    lam_out, integ_out = out
+    n_bind = 0
+    for r in range(ri.size):
+        lam, i_next = lam0[r], integ[r]
+        if is_pi[r]:
+            err = soe_ref[r] - kin[r] * v_mps * v_mps - e_s[r] / e_cap[r]
+            raw = lam0[r] + k_p[r] * err + k_i[r] * integ[r]
+            lam = lam_min[r] if lam_min[r] > raw else raw  # min(max(raw, lo), hi), as Python
+            lam = lam_max[r] if lam_max[r] < lam else lam
+            winding_up = (raw > lam_max[r] and err > 0.0) or (raw < lam_min[r] and err < 0.0)
+            if not winding_up:
+                i_next = integ[r] + err * dt
+        lam_out[r], integ_out[r] = lam, i_next
+        binds = (e_min[r] - e_s[r]) / dt > p_s_lo[r] or (e_max[r] - e_s[r]) / dt < p_s_hi[r]
+        if binds or not shared[mid[r]]:
+            ri[r] = -1
+            n_bind += 1
+        else:
+            ri[r] = mid[r]
+    return n_bind
+
+
 def _choose(
     ri: IntpArray,
     lam: FloatArray,
@@ -165,16 +204,19 @@ def _choose(
     row: Arrays,
     rc: Arrays,
     out: Arrays,
-) -> None:
+) -> int:
     """The law's decision for every run whose row index ri >= 0, written as the scalar code
     is: EcmsLaw.solve_engine_on's pass (51)-(53) with its tie rule, solve_engine_off (59),
     then decide (61) or StartAwareLaw.decide (E4)-(E6). rule_ok False: the law falls back,
-    or its command switches the engine inside a minimum time (the plant's hold rules)."""
-    on_p, on_f, on_v, _, _, _, on_ok, off_p, _, _, _, off_ok = row
+    or its command switches the engine inside a minimum time (the plant's hold rules).
+    Returns how many chosen commands have no known flow yet (NaN, `unknown`)."""
+    on_p, on_f, on_v, fl_p, _, _, on_ok, off_p, off_fp, _, _, off_ok = row
     free, stop_after, start_after, pen_stop, pen_start = rc
-    eng_out, cand_out, side_out, rule_ok = out
+    eng_out, cand_out, side_out, rule_ok, unknown = out
+    n_unknown = 0
     for r in range(ri.size):
         i = ri[r]
+        unknown[r] = False
         if i < 0:
             eng_out[r], cand_out[r], side_out[r], rule_ok[r] = False, 0, 0, False
             continue
@@ -207,6 +249,10 @@ def _choose(
             eng = not has_off
         eng_out[r], cand_out[r], side_out[r] = eng, bj, side
         rule_ok[r] = (has_on or has_off) and (eng == prev or may)
+        if rule_ok[r] and np.isnan(fl_p[i, bj] if eng else off_fp[i, side]):
+            unknown[r] = True
+            n_unknown += 1
+    return n_unknown
 
 
 def _advance(
@@ -220,7 +266,7 @@ def _advance(
 ) -> None:
     """Plant.step for the chosen commands, from the row's realised flows: (25), fuel and
     start fuel, StartRules.advance. ok False: the scalar code does the run's step."""
-    eng_in, cand, side_in, rule_ok = choice
+    eng_in, cand, side_in, rule_ok, _ = choice
     on, for_s, e_s, fuel, starts = state
     _, _, _, fl_p, fl_f, fl_ok, _, _, off_fp, off_ff, off_fok, _ = row
     new_on, new_for, new_e_s, new_fuel, new_starts, p_s_out, rate_out, ok_out = out
@@ -248,16 +294,17 @@ def _advance(
 
 
 @cache
-def _kernels() -> tuple[Callable[..., None], Callable[..., None]]:
-    """_choose and _advance compiled by numba on first use (importing this module does not
+def _kernels() -> tuple[Callable[..., Any], ...]:
+    """_prelude, _choose and _advance compiled by numba on first use (importing this module does not
     load numba). cache=True compiles them once per install, then loads them; where no cache
     directory is writable (a read-only install without a home) each process compiles them."""
     from numba import njit
 
+    kernels = (_prelude, _choose, _advance)
     try:
-        return njit(cache=True)(_choose), njit(cache=True)(_advance)
+        return tuple(njit(cache=True)(f) for f in kernels)
     except RuntimeError:  # numba: "cannot cache function ...: no locator available"
-        return njit(_choose), njit(_advance)
+        return tuple(njit(f) for f in kernels)
 
 
 def simulate_batch(
@@ -309,17 +356,12 @@ def _fill_flows(
 ) -> None:
     """The realised flow of each command chosen this step and not yet known (NaN), by
     batch_table.realised_flow at the row's E_s; a reference row keeps it for later runs."""
-    eng, cand, side, rule_ok = choice
-    on_p, _, _, fl_p, fl_f, fl_ok, _, off_p, off_fp, off_ff, off_fok, _ = arrays
-    c = on_p.shape[1]
-    use = np.flatnonzero((ri >= 0) & rule_ok)
-    i_use, e_use = ri[use], eng[use]
-    flat = np.where(e_use, fl_p[i_use, cand[use]], off_fp[i_use, side[use]])
-    need = np.isnan(flat)
-    if not need.any():
-        return
-    slot = np.where(e_use, cand[use], c + side[use])
-    for code in np.unique(i_use[need] * (c + 2) + slot[need]).tolist():
+    eng, cand, side, _, unknown = choice
+    c = arrays[0].shape[1]
+    need = np.flatnonzero(unknown)
+    slot = np.where(eng[need], cand[need], c + side[need])
+    on_p, off_p = arrays[0], arrays[7]
+    for code in np.unique(ri[need] * (c + 2) + slot).tolist():
         i, j = divmod(code, c + 2)
         m, e_s = sources[i]
         model = table.models[m]
@@ -346,48 +388,35 @@ def _loop(table: DriveTable, rc: _Runs) -> BatchResult:
         np.zeros(n, np.int64),
     )
     spare: Arrays = tuple(a.copy() for a in state)
-    integ = np.zeros(n)
+    integ, integ_next = np.zeros(n), np.zeros(n)
     scalar, held, broken = (np.zeros(n, dtype=np.int64) for _ in range(3))
     rec_p, rec_f, rec_lam = np.empty((k_steps, n)), np.empty((k_steps, n)), np.empty((k_steps, n))
     rec_on = np.empty((k_steps, n), dtype=np.bool_)
-    ok = np.empty(n, dtype=np.bool_)
-    choice = (
-        np.empty(n, np.bool_),
-        np.empty(n, np.intp),
-        np.empty(n, np.intp),
-        np.empty(n, np.bool_),
-    )
+    ok, ri = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.intp)
+    choice: Arrays = tuple(np.empty(n, t) for t in (np.bool_, np.intp, np.intp, np.bool_, np.bool_))
     consts = (rc.free, rc.stop_after, rc.start_after, rc.pen_stop, rc.pen_start)
+    pi = (rc.is_pi, rc.lam0, rc.k_p, rc.k_i, rc.soe_ref, rc.kin, rc.lam_min, rc.lam_max, rc.e_cap)
+    window = (rc.e_min, rc.e_max, rc.p_s_lo, rc.p_s_hi)
     ref_sources = [(m, float(e)) for m, e in enumerate(table.reference_e_s_j)]
-    any_pi = bool(rc.is_pi.any())
-    choose, advance = _kernels()
+    prelude, choose, advance = _kernels()
     for k, (d, row) in enumerate(zip(table.steps, table.rows, strict=True)):
         dt = d.dt_s
         on, for_s, e_s, fuel, starts = state
-        lam, integ_before = rc.lam0, integ
-        if any_pi:  # (71): lambda_k, then I_{k+1} unless winding up
-            v = d.speed_mps
-            err = rc.soe_ref - rc.kin * v * v - e_s / rc.e_cap
-            raw = rc.lam0 + rc.k_p * err + rc.k_i * integ
-            lam_pi = np.minimum(np.maximum(raw, rc.lam_min), rc.lam_max)
-            wind = ((raw > rc.lam_max) & (err > 0.0)) | ((raw < rc.lam_min) & (err < 0.0))
-            integ = np.where(rc.is_pi & ~wind, integ + err * dt, integ)
-            lam = np.where(rc.is_pi, lam_pi, rc.lam0)
-        binds = (  # the SOE window binds: not the table's row
-            ((rc.e_min - e_s) / dt > rc.p_s_lo) | ((rc.e_max - e_s) / dt < rc.p_s_hi)
-        ) | ~row.shared[mid]
-        ri, arrays, sources = mid, row.arrays(), ref_sources
-        if binds.any():
-            ri = np.where(binds, -1, mid)
-            own = _own_points(rc, np.flatnonzero(binds), e_s)
+        lam = rec_lam[k]
+        n_bind = prelude(
+            ri, pi, window, mid, row.shared, e_s, integ, d.speed_mps, dt, (lam, integ_next)
+        )
+        arrays, sources = row.arrays(), ref_sources
+        if n_bind:
+            own = _own_points(rc, np.flatnonzero(ri < 0), e_s)
             if own:
                 points = [pt for pt, _ in own]
                 arrays = extend_row(row, table.models, table.laws, d, points)
                 sources = ref_sources + points
                 for g, (_, sel) in enumerate(own):
                     ri[sel] = table.n_models + g
-        choose(ri, lam, on, for_s, arrays, consts, choice)
-        _fill_flows(table, d, row, arrays, sources, ri, choice)
+        if choose(ri, lam, on, for_s, arrays, consts, choice):
+            _fill_flows(table, d, row, arrays, sources, ri, choice)
         nxt = spare
         advance(ri, choice, dt, state, arrays, rc.start_fuel, (*nxt, rec_p[k], rec_f[k], ok))
         new_on, new_for, new_e_s, new_fuel, new_starts = nxt
@@ -397,7 +426,7 @@ def _loop(table: DriveTable, rc: _Runs) -> BatchResult:
             plant.engine = EngineState(bool(on[r]), float(for_s[r]))
             plant.engine_starts, plant.held_steps, plant.broken_steps = int(starts[r]), 0, 0
             if isinstance(st.lam, PiLambda):
-                st.lam.integral_s = float(integ_before[r])
+                st.lam.integral_s = float(integ[r])
             cmd = st.step(d, plant.e_s_j, plant.engine)
             if cmd.lambda_gpj != lam[r]:
                 raise RuntimeError(f"batch run {r}: lambda {lam[r]} != scalar {cmd.lambda_gpj}")
@@ -410,7 +439,8 @@ def _loop(table: DriveTable, rc: _Runs) -> BatchResult:
             held[r] += plant.held_steps
             broken[r] += plant.broken_steps
         spare, state = state, nxt
-        rec_on[k], rec_lam[k] = new_on, lam
+        integ, integ_next = integ_next, integ
+        rec_on[k] = new_on
     on, for_s, e_s, fuel, starts = state
     return BatchResult(
         fuel.copy(),
