@@ -28,15 +28,15 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hev_em.model.demand import Demand, DemandSeries
+from hev_em.model.demand import DemandSeries
 from hev_em.model.engine_state import TIME_TOL_S, EngineState, StartRules
 from hev_em.model.topology import Topology
 from hev_em.sim.batch_table import (
     DriveTable,
-    StepTable,
     extend_row,
+    fill_flows,
     prepare,
-    realised_flow,
+    shared_points,
 )
 from hev_em.sim.plant import Plant
 from hev_em.strategy.controller import EcmsStrategy, pi_lambda_from_config
@@ -330,52 +330,6 @@ def simulate_batch(
     return _loop(table, rc)
 
 
-def _own_points(
-    rc: _Runs, idx: npt.NDArray[np.intp], e_s: FloatArray
-) -> list[tuple[tuple[int, float], npt.NDArray[np.intp]]]:
-    """The (vehicle, E_s) that two or more of the runs `idx` (window binding) share, with
-    those runs: a run held at the window's end (E_s = E_min or E_max exactly), runs of the
-    same trajectory. A row at that E_s answers them all exactly."""
-    out = []
-    for m in np.unique(rc.mid[idx]).tolist():
-        runs_m = idx[rc.mid[idx] == m]
-        values, inverse, counts = np.unique(e_s[runs_m], return_inverse=True, return_counts=True)
-        for g in np.flatnonzero(counts >= 2).tolist():
-            out.append(((m, float(values[g])), runs_m[inverse == g]))
-    return out
-
-
-def _fill_flows(
-    table: DriveTable,
-    d: Demand,
-    row: StepTable,
-    arrays: Arrays,
-    sources: list[tuple[int, float]],
-    ri: npt.NDArray[np.intp],
-    choice: Arrays,
-) -> None:
-    """The realised flow of each command chosen this step and not yet known (NaN), by
-    batch_table.realised_flow at the row's E_s; a reference row keeps it for later runs."""
-    eng, cand, side, _, unknown = choice
-    c = arrays[0].shape[1]
-    need = np.flatnonzero(unknown)
-    slot = np.where(eng[need], cand[need], c + side[need])
-    on_p, off_p = arrays[0], arrays[7]
-    for code in np.unique(ri[need] * (c + 2) + slot).tolist():
-        i, j = divmod(code, c + 2)
-        m, e_s = sources[i]
-        model = table.models[m]
-        on = j < c
-        p = on_p[i, j] if on else off_p[i, j - c]
-        got = realised_flow(model, d, e_s, on, model.actuators(d, on, float(p)))
-        targets = [arrays, row.arrays()] if i < table.n_models else [arrays]
-        for t in targets:
-            if on:
-                t[3][i, j], t[4][i, j], t[5][i, j] = got
-            else:
-                t[8][i, j - c], t[9][i, j - c], t[10][i, j - c] = got
-
-
 def _loop(table: DriveTable, rc: _Runs) -> BatchResult:
     """The step loop (module doc)."""
     n, k_steps = rc.mid.size, len(table.steps)
@@ -408,7 +362,7 @@ def _loop(table: DriveTable, rc: _Runs) -> BatchResult:
         )
         arrays, sources = row.arrays(), ref_sources
         if n_bind:
-            own = _own_points(rc, np.flatnonzero(ri < 0), e_s)
+            own = shared_points(mid, np.flatnonzero(ri < 0), e_s)
             if own:
                 points = [pt for pt, _ in own]
                 arrays = extend_row(row, table.models, table.laws, d, points)
@@ -416,7 +370,7 @@ def _loop(table: DriveTable, rc: _Runs) -> BatchResult:
                 for g, (_, sel) in enumerate(own):
                     ri[sel] = table.n_models + g
         if choose(ri, lam, on, for_s, arrays, consts, choice):
-            _fill_flows(table, d, row, arrays, sources, ri, choice)
+            fill_flows(table, d, row, arrays, sources, ri, choice)
         nxt = spare
         advance(ri, choice, dt, state, arrays, rc.start_fuel, (*nxt, rec_p[k], rec_f[k], ok))
         new_on, new_for, new_e_s, new_fuel, new_starts = nxt

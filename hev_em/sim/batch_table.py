@@ -242,3 +242,50 @@ def prepare(
         np.array([m.battery.e_max_j for m in ms]),
         np.array(e_ref),
     )
+
+
+def shared_points(
+    mid: npt.NDArray[np.intp], idx: npt.NDArray[np.intp], e_s: FloatArray
+) -> list[tuple[tuple[int, float], npt.NDArray[np.intp]]]:
+    """The (vehicle, E_s) that two or more of the runs `idx` (window binding) share, with
+    those runs: a run held at the window's end (E_s = E_min or E_max exactly), runs of the
+    same trajectory. A row at that E_s answers them all exactly."""
+    out = []
+    for m in np.unique(mid[idx]).tolist():
+        runs_m = idx[mid[idx] == m]
+        values, inverse, counts = np.unique(e_s[runs_m], return_inverse=True, return_counts=True)
+        for g in np.flatnonzero(counts >= 2).tolist():
+            out.append(((m, float(values[g])), runs_m[inverse == g]))
+    return out
+
+
+def fill_flows(
+    table: DriveTable,
+    d: Demand,
+    row: StepTable,
+    arrays: tuple[npt.NDArray[Any], ...],
+    sources: list[tuple[int, float]],
+    ri: npt.NDArray[np.intp],
+    choice: tuple[npt.NDArray[Any], ...],
+) -> None:
+    """The realised flow of each command chosen this step and not yet known (NaN), by
+    realised_flow at its row's E_s (sources[i]: vehicle and E_s of row i of `arrays`); a
+    reference row (of `row`) keeps it for the steps of later runs."""
+    eng, cand, side, _, unknown = choice
+    c = arrays[0].shape[1]
+    need = np.flatnonzero(unknown)
+    slot = np.where(eng[need], cand[need], c + side[need])
+    on_p, off_p = arrays[0], arrays[7]
+    for code in np.unique(ri[need] * (c + 2) + slot).tolist():
+        i, j = divmod(code, c + 2)
+        m, e_s = sources[i]
+        model = table.models[m]
+        on = j < c
+        p = on_p[i, j] if on else off_p[i, j - c]
+        got = realised_flow(model, d, e_s, on, model.actuators(d, on, float(p)))
+        targets = [arrays, row.arrays()] if i < table.n_models else [arrays]
+        for t in targets:
+            if on:
+                t[3][i, j], t[4][i, j], t[5][i, j] = got
+            else:
+                t[8][i, j - c], t[9][i, j - c], t[10][i, j - c] = got

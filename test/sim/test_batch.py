@@ -75,6 +75,7 @@ def assert_runs_equal(
         assert np.array_equal(res.lambda_gpj[i], run["lambda_gpj"]), where
         assert res.engine_starts[i] == run.engine_periods()["engine_starts"], where
         assert res.held_steps[i] == int(run["engine_held"].sum()), where
+        assert res.broken_steps[i] == run.extra["engine_min_time_breaks"], where
 
 
 @pytest.mark.parametrize(
