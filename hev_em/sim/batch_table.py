@@ -75,7 +75,7 @@ def extend_row(
 ) -> tuple[npt.NDArray[Any], ...]:  # fmt: skip
     """The arrays() of `row` with one row more for each (vehicle, E_s) of `points`: the
     law's candidates and engine-off ends at that E_s, their flows not yet known (NaN)."""
-    per = [_model_step(models[m], laws[m], d, e, False) for m, e in points]
+    per = [_own_step(models[m], laws[m], d, e, row, m) for m, e in points]
     m0, c0 = row.on_p_s_w.shape
     c = max([c0] + [len(p[0]) for p in per])
     n = m0 + len(per)
@@ -90,7 +90,7 @@ def extend_row(
             full[:m0] = a
         out.append(full)
     on_p, on_f, on_v, on_ok, off_p, off_ok = out[0], out[1], out[2], out[6], out[7], out[11]
-    for i, (cands, fuels, _, ends, _) in enumerate(per, start=m0):
+    for i, (cands, fuels, ends) in enumerate(per, start=m0):
         k = len(cands)
         on_p[i, :k], on_f[i, :k], on_v[i, :k], on_ok[i] = cands, fuels, True, k > 0
         if ends:
@@ -147,6 +147,37 @@ def realised_flow(
         return 0.0, 0.0, False
     flow = applied[0]
     return flow.p_s_w, flow.fuel_rate_gps, True
+
+
+def _own_step(
+    model: Topology, law: EcmsLaw, d: Demand, e_s_j: float, row: StepTable, m: int
+) -> tuple[list[float], list[float], list[tuple[float, float, float, bool]]]:
+    """The law's candidates, phi at each and the engine-off ends at a run's own E_s, from
+    the step's reference row where that is exact: when the law's interval there lies inside
+    the reference's, the kinks strictly inside it are the reference's kinks strictly inside
+    it, in the law's order (53); phi at a P_s the reference holds is its value there
+    (fuel_gps reads no E_s). Otherwise the candidates come from the law itself."""
+    interval = law.engine_on_interval_w(d, e_s_j)
+    off = law.engine_off_interval_w(d, e_s_j)
+    ends = [] if off is None else [(p, 0.0, 0.0, False) for p in off]
+    if interval is None:
+        return [], [], ends
+    lo, hi = interval
+    ref = row.on_p_s_w[m, row.on_valid[m]].tolist()
+    if len(ref) >= 2 and ref[0] <= lo and hi <= ref[1]:
+        cands = [lo, hi, *(k for k in ref[2:] if lo < k < hi)]
+    else:
+        cands = law.engine_on_candidates(d, lo, hi)
+    known = dict(zip((p.hex() for p in ref), row.on_fuel_gps[m, : len(ref)].tolist(), strict=True))
+    tick = None
+    fuels = []
+    for p in cands:
+        if p.hex() in known:
+            fuels.append(known[p.hex()])
+        else:
+            tick = tick or model.engine_on_context(d)
+            fuels.append(tick.fuel_gps(p))
+    return cands, fuels, ends
 
 
 def _model_step(
