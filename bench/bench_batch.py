@@ -107,19 +107,20 @@ def _equal(
 def _sweep(
     name: str, model: Topology, demand: DemandSeries, runs: list[BatchRun], repeats: int
 ) -> dict[str, float | str]:
-    prep, loop, again = [], [], []
+    prep, loop, again, cpu = [], [], [], []
     res = None
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         table = prepare(model, demand)
         t1 = time.perf_counter()
         res = simulate_batch(model, demand, runs, table=table)
-        t2 = time.perf_counter()
+        t2, c2 = time.perf_counter(), time.process_time()
         simulate_batch(model, demand, runs, table=table)
         t3 = time.perf_counter()
         prep.append(t1 - t0)
         loop.append(t2 - t1)
         again.append(t3 - t2)
+        cpu.append(c2 - c0)
     assert res is not None
     checks = [_equal(model, demand, r, res, i) for i, r in enumerate(runs)]
     n_equal = sum(ok for ok, _ in checks)
@@ -134,6 +135,7 @@ def _sweep(
         "batch_s": b,
         "again_s": a,
         "with_prep": sim_s / (p + b),
+        "cpu": sim_s / statistics.median(cpu),
         "without_prep": sim_s / b,
         "table_reused": sim_s / a,
         "singles_s": singles,
@@ -177,15 +179,16 @@ def main(argv: list[str] | None = None) -> int:
         f"({model.vehicle.name}, one core)",
         "",
         "| sweep | runs | simulated s | preparation s | batch s | sim s / wall s "
-        "(with prep) | without prep | table reused | single runs s | speed-up | equal "
-        "| scalar steps | fuel |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
+        "(with prep) | per CPU s | without prep | table reused | single runs s | speed-up "
+        "| equal | scalar steps | fuel |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['sweep']} | {r['runs']} | {r['sim_s']:,.0f} | {r['prep_s']:.3f} "
             f"| {r['batch_s']:.3f} "
-            f"| {r['with_prep']:,.0f} | {r['without_prep']:,.0f} | {r['table_reused']:,.0f} "
+            f"| {r['with_prep']:,.0f} | {r['cpu']:,.0f} | {r['without_prep']:,.0f} "
+            f"| {r['table_reused']:,.0f} "
             f"| {r['singles_s']:.2f} | {r['speedup']:.0f}x | {r['equal']} "
             f"| {100 * float(r['scalar_share']):.2f} % | {r['fuel_range']} |"
         )
@@ -201,6 +204,8 @@ def main(argv: list[str] | None = None) -> int:
         "hev_em.sim.batch_table.prepare); batch: simulate_batch on a fresh table, which also "
         "fills the table's realised flows as the runs choose them; table reused: a second "
         "batch on the filled table.",
+        "- per CPU s: the same, preparation included, per second of the process's CPU time "
+        "(less sensitive to the other jobs on the machine than wall time).",
         "- single runs: the same runs one by one with simulate() in the same process; "
         "equal: batch run and single run agree bit for bit (fuel, end SOE, engine starts, "
         "per-step P_s and engine state).",
