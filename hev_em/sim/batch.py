@@ -3,7 +3,8 @@
 Each run is what simulate() gives for the strategy single_strategy() builds (`ecms`, a
 constant lambda; `ecms-pi`, the PI law (71) with its own lambda_0, K_P, K_I), the plant
 starting at the same SOE, the BMS reading exact and the controller's model the car. The
-step loop goes over the drive once; inside a step everything is numpy across runs:
+step loop goes over the drive once; inside a step three compiled loops over the runs
+(numba, written as the scalar code they stand for) do, for every run at once:
 
 * lambda: constant, or (71) with its saturation and anti-windup, the integrator per run;
 * the engine-on branch (51)-(53): the costs of the step's candidates from the drive table
@@ -13,13 +14,14 @@ step loop goes over the drive once; inside a step everything is numpy across run
 
 A (run, step) the table does not answer exactly, because the SOE window binds at the
 run's E_s, the chosen command is one the plant projects or falls back from, the law falls
-back, or the command breaks a minimum time, is done by the scalar code itself (the run's
-EcmsStrategy.step and Plant.step on its state), so every run equals its single run bit for
-bit (docs/batch.md).
+back, or the command breaks a minimum time, takes a row at the run's own E_s (shared with
+the runs at the same E_s) or the scalar code itself (the run's EcmsStrategy.step and
+Plant.step on its state), so every run equals its single run bit for bit (docs/batch.md).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from functools import cache
@@ -95,6 +97,9 @@ def lambda_sweep(lambdas_gpj: Sequence[float], vehicle: int = 0) -> list[BatchRu
 def single_strategy(model: Topology, run: BatchRun, modes: ModeSet | None = None) -> EcmsStrategy:
     """The strategy whose simulate() the batch run equals."""
     st = model.vehicle.strategy
+    given = [x for x in (run.lambda_gpj, run.k_p_gpj, run.k_i_gpjs) if x is not None]
+    if not all(math.isfinite(x) for x in given):
+        raise ValueError(f"batch run {run}: lambda and gains must be finite")
     if run.strategy == "ecms":
         lam = st.lambda0_gpj if run.lambda_gpj is None else run.lambda_gpj
         return EcmsStrategy(model, ConstantLambda(lam), modes)
@@ -127,7 +132,9 @@ class _Runs:
         pis = [x if isinstance(x, PiLambda) else None for x in lams]
 
         def pi_field(name: str, default: float = 0.0) -> FloatArray:
-            return np.array([getattr(p, name) if p else default for p in pis], dtype=np.float64)
+            return np.array(
+                [default if p is None else getattr(p, name) for p in pis], dtype=np.float64
+            )
 
         self.lam0 = np.array(
             [x.lambda0_gpj if isinstance(x, PiLambda) else x.lambda_gpj for x in lams]

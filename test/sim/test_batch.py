@@ -183,6 +183,7 @@ def test_the_window_is_the_only_way_e_s_enters_limits_and_flows(file: str) -> No
         ([], "at least one run"),
         ([BatchRun("baseline")], "batch strategy 'baseline'"),
         ([BatchRun("ecms", vehicle=1)], "vehicle 1: the batch has 1"),
+        ([BatchRun("ecms-pi", k_p_gpj=float("nan"))], "must be finite"),
     ],
 )
 def test_a_bad_batch_is_refused_in_one_line(runs: list[BatchRun], message: str) -> None:
