@@ -25,9 +25,9 @@ import numpy as np
 import numpy.typing as npt
 
 from hev_em.model.battery import Battery
-from hev_em.model.convex import rising_lower_hull
 from hev_em.model.motor_generator import MotorGenerator
 from hev_em.model.power_split_kinematics import SplitKinematics
+from hev_em.model.power_split_polylines import best_point, hull_of, polylines, tick_rows
 from hev_em.model.topology import BOUND_TOL_W
 
 FloatArray = npt.NDArray[np.float64]
@@ -74,32 +74,15 @@ class SplitEnvelope:
         tol = BOUND_TOL_W
         if band is not None and band.p_s_lo_w - tol <= p_s_w <= band.p_s_hi_w + tol:
             return band.omega_c_radps, 0.0, band.fuel_gps, True
-        p0, p1 = self.p_s_w[:, :-1], self.p_s_w[:, 1:]
-        seg = self.ok[:, :-1] & self.ok[:, 1:]
-        inside = seg & (np.minimum(p0, p1) <= p_s_w + tol) & (np.maximum(p0, p1) >= p_s_w - tol)
-        if not np.any(inside):
+        row, tau, fuel = best_point(self.tau_nm, self.p_s_w, self.fuel_gps, self.ok, p_s_w, tol)
+        if row < 0:
             return None
-        f0, f1 = self.fuel_gps[:, :-1], self.fuel_gps[:, 1:]
-        dp = p1 - p0
-        flat = np.abs(dp) <= tol
-        with np.errstate(all="ignore"):
-            s = np.where(flat, np.where(f1 < f0, 1.0, 0.0), (p_s_w - p0) / dp)
-        s = np.clip(s, 0.0, 1.0)
-        f = np.where(inside, f0 + s * (f1 - f0), np.inf)
-        i, j = np.unravel_index(int(np.argmin(f)), f.shape)
-        t0, t1 = self.tau_nm[i, j], self.tau_nm[i, j + 1]
-        tau = float(t0 + s[i, j] * (t1 - t0))
-        return float(self.rows_radps[i]), tau, float(f[i, j]), False
+        return float(self.rows_radps[row]), tau, fuel, False
 
 
-def _elec(mg: MotorGenerator, p_em_w: FloatArray) -> FloatArray:
-    """Vectorised inverse of (7)."""
-    return np.minimum(p_em_w / mg.eta_mm, mg.eta_gm * p_em_w)
-
-
-def _internal(bat: Battery, p_b_w: FloatArray) -> FloatArray:
-    """Vectorised inverse of (24)."""
-    return np.minimum(p_b_w / bat.eta_minus, bat.eta_plus * p_b_w)
+def _consts(mg: MotorGenerator) -> tuple[float, float, float, float]:
+    """An MG's (7)-(8) constants as the compiled polylines take them."""
+    return (float(mg.p_em_min_w), float(mg.p_em_max_w), float(mg.eta_mm), float(mg.eta_gm))
 
 
 class SplitEnvelopes:
@@ -125,16 +108,15 @@ class SplitEnvelopes:
         self._speed_grid = np.unique(
             np.concatenate([grid, [hi], nodes[(nodes > lo) & (nodes < hi)]])
         )
-        self._torque_nodes = self.engine.torque_nm
+        self._mg1 = _consts(mg1)
+        self._mg2 = _consts(mg2)
+        self._bat = (float(battery.eta_minus), float(battery.eta_plus))
 
     def _rows(self, omega_r: float, rng: tuple[float, float]) -> FloatArray:
         """Engine speeds of the tick: the grid, the limits and the mechanical point
         omega_s = 0 (17), where MG1's loss (7) kinks and the optimum often sits."""
-        g = self._speed_grid
         z = self.kin.z
-        mech = z * omega_r / (z + 1.0)
-        extra = [rng[0], rng[1]] + ([mech] if rng[0] < mech < rng[1] else [])
-        return np.unique(np.concatenate([extra, g[(g > rng[0]) & (g < rng[1])]]))
+        return tick_rows(self._speed_grid, rng[0], rng[1], z * omega_r / (z + 1.0))
 
     def polylines(
         self,
@@ -149,48 +131,26 @@ class SplitEnvelopes:
 
         tau is confined to [0, full load] and to both MG power limits (64)-(67); the
         points where P_b crosses 0 or its bounds are added, so every bound holds on a
-        segment whose two ends are ok.
+        segment whose two ends are ok. Compiled: power_split_polylines.polylines.
         """
-        z = self.kin.z
-        w = rows[:, None]
-        k1 = ((z + 1.0) * w - z * omega_r) / (z + 1.0)  # P_em1 = k1 tau
-        k2 = z * omega_r / (z + 1.0)  # P_em2 = k2 tau - P_split
-        t_max = self.engine.torque_max_nm(w)
-        with np.errstate(all="ignore"):
-            a = np.where(k1 != 0.0, self.mg1.p_em_min_w / k1, -np.inf)
-            b = np.where(k1 != 0.0, self.mg1.p_em_max_w / k1, np.inf)
-        t1_lo, t1_hi = np.minimum(a, b), np.maximum(a, b)
-        t2_lo = (self.mg2.p_em_min_w + p_split_w) / k2
-        t2_hi = (self.mg2.p_em_max_w + p_split_w) / k2
-        t_lo = np.maximum(np.maximum(0.0, t1_lo), t2_lo)
-        t_hi = np.minimum(np.minimum(t_max, t1_hi), t2_hi)
-        row_ok = t_lo <= t_hi
-        t_hi = np.where(row_ok, t_hi, t_lo)
-        n = rows.size
-        extra = np.hstack([np.zeros((n, 1)), t_max, np.full((n, 1), p_split_w / k2), t_lo, t_hi])
-        cand = np.hstack([np.broadcast_to(self._torque_nodes, (n, self._torque_nodes.size)), extra])
-        tau = np.sort(np.clip(cand, t_lo, t_hi), axis=1)
-
-        def p_b(t: FloatArray) -> FloatArray:
-            e1 = _elec(self.mg1, k1 * t)
-            e2 = _elec(self.mg2, k2 * t - p_split_w)
-            return e1 + e2 - p_l_w  # (29)
-
-        pb = p_b(tau)
-        b0, b1 = pb[:, :-1], pb[:, 1:]
-        t0, t1 = tau[:, :-1], tau[:, 1:]
-        cross = []
-        for level in (p_b_lo_w, 0.0, p_b_hi_w):
-            hit = (b0 - level) * (b1 - level) < 0.0
-            with np.errstate(all="ignore"):
-                s = np.where(hit, (level - b0) / (b1 - b0), 0.0)
-            cross.append(t0 + s * (t1 - t0))
-        tau = np.sort(np.hstack([tau, *cross]), axis=1)
-        pb = p_b(tau)
-        fuel = self.engine.fuel_rate_gps(tau, w)
-        p_s = _internal(self.battery, pb)
-        ok = row_ok & (pb >= p_b_lo_w - BOUND_TOL_W) & (pb <= p_b_hi_w + BOUND_TOL_W)
-        return tau, p_s, fuel, ok
+        e = self.engine
+        return polylines(
+            np.ascontiguousarray(rows, dtype=np.float64),
+            float(omega_r),
+            float(p_split_w),
+            float(p_l_w),
+            float(p_b_lo_w),
+            float(p_b_hi_w),
+            self.kin.z,
+            self._mg1,
+            self._mg2,
+            self._bat,
+            e.speed_radps,
+            e.torque_nm,
+            e.fuel_table_gps,
+            e.torque_max_table_nm,
+            BOUND_TOL_W,
+        )
 
     def idle_band(
         self, omega_r: float, p_d_w: float, p_l_w: float, p_b_lo_w: float, p_b_hi_w: float
@@ -204,8 +164,7 @@ class SplitEnvelopes:
         hi_b = min(mg2.elec_from_mech(hi2) - p_l_w, p_b_hi_w)
         if lo_b > hi_b:
             return None
-        w = self.kin.zero_torque_speed(omega_r)
-        fuel = float(self.engine.fuel_rate_gps(0.0, w))
+        w, fuel = self.kin.zero_torque_point(omega_r)
         bat = self.battery
         return IdleBand(bat.internal_from_terminal(lo_b), bat.internal_from_terminal(hi_b), w, fuel)
 
@@ -223,16 +182,19 @@ class SplitEnvelopes:
         p_b_lo, p_b_hi = self.battery.p_b_min_w, self.battery.p_b_max_w
         tau, p_s, fuel, ok = self.polylines(omega_r, p_split, p_l_w, rows, p_b_lo, p_b_hi)
         idle = self.idle_band(omega_r, p_d_w, p_l_w, p_b_lo, p_b_hi)
-        pts_p, pts_f = p_s[ok], fuel[ok]
-        if idle is not None:
-            pts_p = np.concatenate([pts_p, [idle.p_s_hi_w]])
-            pts_f = np.concatenate([pts_f, [idle.fuel_gps]])
-        hull_p: FloatArray | None = None
-        hull_f: FloatArray | None = None
-        if pts_p.size:
-            hull_p, hull_f = rising_lower_hull(pts_p, pts_f, MERGE_W)
-            if idle is not None and idle.fuel_gps <= hull_f[0] and idle.p_s_lo_w < hull_p[0]:
-                # The idle band is the least fuel: phi is flat down to its low end.
-                hull_p = np.concatenate([[idle.p_s_lo_w], hull_p])
-                hull_f = np.concatenate([[hull_f[0]], hull_f])
+        hull_p, hull_f = hull_of(
+            p_s,
+            fuel,
+            ok,
+            0.0 if idle is None else idle.p_s_hi_w,
+            0.0 if idle is None else idle.fuel_gps,
+            idle is not None,
+            MERGE_W,
+        )
+        if not hull_p.size:
+            return SplitEnvelope(p_split, omega_r, rows, tau, p_s, fuel, ok, idle, None, None)
+        if idle is not None and idle.fuel_gps <= hull_f[0] and idle.p_s_lo_w < hull_p[0]:
+            # The idle band is the least fuel: phi is flat down to its low end.
+            hull_p = np.concatenate([[idle.p_s_lo_w], hull_p])
+            hull_f = np.concatenate([[hull_f[0]], hull_f])
         return SplitEnvelope(p_split, omega_r, rows, tau, p_s, fuel, ok, idle, hull_p, hull_f)

@@ -40,10 +40,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 from hev_em.model.demand import Demand
 from hev_em.model.engine_map import EngineMap
+from hev_em.model.power_split_polylines import zero_torque_point
 from hev_em.model.topology import Actuators
 
 #: |P_r| below this (W) is zero engine torque: its speed is then the idle choice.
@@ -116,15 +115,19 @@ class SplitKinematics:
         hi = min(hi, (z * omega_r_radps + w1) / (z + 1.0))
         return (lo, hi) if lo <= hi else None
 
-    def zero_torque_speed(self, omega_r_radps: float) -> float:
-        """Least-fuel engine speed at zero torque: f(0, omega) is linear between map nodes."""
+    def zero_torque_point(self, omega_r_radps: float) -> tuple[float, float]:
+        """(speed, fuel) of the least fuel at zero torque: f(0, omega) is linear between
+        map nodes, so the nodes within the tick's speed range and its ends decide."""
+        e = self.engine
         rng = self.engine_speed_range(omega_r_radps)
         if rng is None:
-            return self.engine.speed_range_radps[0]
-        nodes = self.engine.speed_radps
-        cand = np.concatenate([[rng[0], rng[1]], nodes[(nodes > rng[0]) & (nodes < rng[1])]])
-        cand.sort()
-        return float(cand[int(np.argmin(self.engine.fuel_rate_gps(0.0, cand)))])
+            w = e.speed_range_radps[0]
+            return w, float(e.fuel_rate_gps(0.0, w))
+        return zero_torque_point(e.speed_radps, e.torque_nm, e.fuel_table_gps, rng[0], rng[1])
+
+    def zero_torque_speed(self, omega_r_radps: float) -> float:
+        """Least-fuel engine speed at zero torque (zero_torque_point)."""
+        return self.zero_torque_point(omega_r_radps)[0]
 
     def engine_point(self, d: Demand, act: Actuators) -> tuple[float, float, float]:
         """(omega_c, tau_c, P_split) of an engine-on command: Table II with the braking rule."""
