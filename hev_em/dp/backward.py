@@ -24,11 +24,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import numpy.typing as npt
 
 from hev_em.dp.grid import Grid, floor_snapped, snap
+from hev_em.dp.stage_values import stage_values, window_min_into
 from hev_em.dp.stages import Stage
 
 FloatArray = npt.NDArray[np.float64]
@@ -59,6 +61,18 @@ class Moves:
     pieces: tuple[Piece, ...]  # S = 1, landings exactly on nodes
     floor_move: tuple[int, float] | None  # S = 1 at P_s = lo, rounded down: (m, cost g)
     off_window: tuple[int, int] | None  # S = 0: m in [a, b], cost 0
+
+    @cached_property
+    def packed(self) -> tuple[FloatArray, int, float, bool, int, int, bool]:
+        """The moves as hev_em.dp.stage_values.stage_values takes them (after vpad, pad,
+        lo, hi): pieces as rows (m_a, m_b, A, B), the floor move, the engine-off window."""
+        pieces = np.array(
+            [(p.m_a, p.m_b, p.a_g, p.b_g) for p in self.pieces], dtype=np.float64
+        ).reshape(-1, 4)
+        fm, fc = self.floor_move if self.floor_move is not None else (0, 0.0)
+        oa, ob = self.off_window if self.off_window is not None else (0, 0)
+        has_floor, has_off = self.floor_move is not None, self.off_window is not None
+        return pieces, int(fm), float(fc), has_floor, int(oa), int(ob), has_off
 
     @property
     def m_range(self) -> tuple[int, int] | None:
@@ -107,17 +121,10 @@ def stage_moves(stage: Stage, delta: float, de_j: float) -> Moves:
 
 def window_min(x: FloatArray, w: int) -> FloatArray:
     """out[r] = min(x[r : r + w]) for r = 0 .. len(x) - w, by doubling: O(n log w)."""
-    n = x.size - w + 1
-    if w == 1:
-        return x[:n]
-    y = x
-    span = 1
-    while 2 * span <= w:
-        y = np.minimum(y[:-span], y[span:])
-        span *= 2
-    if span == w:
-        return y[:n]
-    return np.minimum(y[:n], y[w - span : w - span + n])
+    xs = np.ascontiguousarray(x, dtype=np.float64)
+    out = np.empty(xs.size - w + 1)
+    window_min_into(xs, w, out, np.empty(xs.size), np.empty(xs.size))
+    return out
 
 
 @dataclass
@@ -254,47 +261,8 @@ def solve_backward(
 def _stage_values(
     vpad: FloatArray, pad: int, lo: int, hi: int, mv: Moves, ramp: FloatArray
 ) -> FloatArray:
-    """V_k on nodes lo..hi from V_{k+1} (in vpad), all decisions of the stage."""
-    n = hi - lo + 1
-    best: FloatArray | None = None
-    base = pad + lo
-    for pc in mv.pieces:
-        w = pc.m_b - pc.m_a + 1
-        if w <= NARROW:  # a few moves: shifted copies beat a sliding window
-            for m in range(pc.m_a, pc.m_b + 1):
-                part = vpad[base + m : base + m + n] + (pc.a_g + pc.b_g * m)
-                if best is None:
-                    best = part
-                else:
-                    np.minimum(best, part, out=best)
-            continue
-        x = vpad[base + pc.m_a : base + pc.m_b + n]
-        # cost A + B*m at m = m_a + (t - r): min_t (V + B*t) - B*r + A + B*m_a
-        offset = pc.a_g + pc.b_g * pc.m_a
-        if pc.b_g != 0.0:
-            slope = pc.b_g * ramp[: x.size]
-            part = window_min(x + slope, w)
-            part = part - slope[:n]
-        else:
-            part = window_min(x, w)
-        if best is None:
-            best = part + offset
-        else:
-            part += offset
-            np.minimum(best, part, out=best)
-    if mv.floor_move is not None:
-        m, cost = mv.floor_move
-        part = vpad[base + m : base + m + n] + cost
-        if best is None:
-            best = part
-        else:
-            np.minimum(best, part, out=best)
-    if mv.off_window is not None:
-        a, b = mv.off_window
-        part = window_min(vpad[base + a : base + b + n], b - a + 1)
-        if best is None:
-            best = part.copy()
-        else:
-            np.minimum(best, part, out=best)
-    assert best is not None
-    return best
+    """V_k on nodes lo..hi from V_{k+1} (in vpad), all decisions of the stage; vpad may
+    hold several value rows (one per engine state), each answered in its own row."""
+    rows = vpad if vpad.ndim == 2 else vpad[None, :]
+    out = stage_values(rows, pad, lo, hi, *mv.packed, ramp, NARROW)
+    return out if vpad.ndim == 2 else out[0]

@@ -24,15 +24,16 @@ import numpy.typing as npt
 
 from hev_em.dp.backward import (
     INF,
+    NARROW,
     Backward,
     DpInfeasibleError,
     Moves,
-    _stage_values,
     setup,
     solve_backward,
 )
 from hev_em.dp.forward import _LEFT, DpPolicy, _costate_gpj, _pick
 from hev_em.dp.grid import Grid
+from hev_em.dp.stage_values import engine_stage
 from hev_em.dp.stages import Stage
 from hev_em.model.demand import Demand
 from hev_em.model.engine_state import TIME_TOL_S, EngineState, StartRules
@@ -119,19 +120,14 @@ class EngineBackward:
         return float(self.rows[0, s0, self.i0]) + float(self.base_g[0])
 
 
+#: A branch without decisions (its packed moves are never read).
+_NONE = Moves((), None, None)
+
+
 def _split(mv: Moves) -> tuple[Moves | None, Moves | None]:
     on = Moves(mv.pieces, mv.floor_move, None) if (mv.pieces or mv.floor_move) else None
     off = Moves((), None, mv.off_window) if mv.off_window is not None else None
     return on, off
-
-
-def _branch(
-    vpad: FloatArray, pad: int, lo: int, hi: int, mv: Moves | None, ramp: FloatArray
-) -> FloatArray:
-    """V on nodes lo..hi through one engine state's moves (+inf if it has none)."""
-    if mv is None:
-        return np.full(hi - lo + 1, INF)
-    return _stage_values(vpad, pad, lo, hi, mv, ramp)
 
 
 def solve_backward_engine(
@@ -161,21 +157,24 @@ def solve_backward_engine(
         mv = moves[k]
         lo, hi = su.bounds(k, b_lo, b_hi, grid)
         on_mv, off_mv = _split(mv)
-        on_vals = {
-            c: _branch(vpad[lay.on(c)], pad, lo, hi, on_mv, ramp) for c in range(1, lay.c_on + 1)
-        }
-        off_vals = {
-            c: _branch(vpad[lay.off(c)], pad, lo, hi, off_mv, ramp) for c in range(1, lay.c_off + 1)
-        }
-        started = on_vals[1] + start_g
-        vk = np.empty((n_s, hi - lo + 1))
-        for c in range(1, lay.c_on + 1):
-            v = on_vals[min(c + 1, lay.c_on)]
-            vk[lay.on(c)] = np.minimum(v, off_vals[1]) if lay.may_stop(k, c) else v
-        for c in range(1, lay.c_off + 1):
-            v = off_vals[min(c + 1, lay.c_off)]
-            free = lay.may_start(k, c) or stages[k].forced
-            vk[lay.off(c)] = np.minimum(v, started) if free else v
+        may_stop = np.array([lay.may_stop(k, c) for c in range(1, lay.c_on + 1)])
+        free = stages[k].forced
+        may_start = np.array([free or lay.may_start(k, c) for c in range(1, lay.c_off + 1)])
+        vk = engine_stage(
+            vpad,
+            pad,
+            lo,
+            hi,
+            (on_mv or _NONE).packed,
+            on_mv is not None,
+            (off_mv or _NONE).packed,
+            off_mv is not None,
+            may_stop,
+            may_start,
+            start_g,
+            ramp,
+            NARROW,
+        )
         b_lo, b_hi = lo, hi
         vpad[:, pad : pad + lo] = INF
         vpad[:, pad + lo : pad + hi + 1] = vk
