@@ -12,6 +12,7 @@ to r_b of braking. docs/topologies.md derives Table II and states phi's gaps.
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from functools import lru_cache
 
 import numpy as np
@@ -55,9 +56,10 @@ class SplitEngineOn:
         env = self.envelope
         if env is None or env.hull_p_s_w is None:
             return None
+        hull_p = env.hull_lists[0]
         lo_s, hi_s = self._battery.p_s_limits_w(e_s_j, self._dt_s)
-        lo = max(lo_s, float(env.hull_p_s_w[0]))
-        hi = min(hi_s, float(env.hull_p_s_w[-1]))
+        lo = max(lo_s, hull_p[0])
+        hi = min(hi_s, hull_p[-1])
         if lo > hi + BOUND_TOL_W:
             return None
         return lo, max(lo, hi)
@@ -66,20 +68,38 @@ class SplitEngineOn:
         env = self.envelope
         if env is None or env.hull_p_s_w is None:
             return ()
-        return tuple(float(p) for p in env.hull_p_s_w[1:-1])
+        return tuple(env.hull_lists[0][1:-1])
 
     def fuel_gps(self, p_s_w: float) -> float:
         env = self.envelope
-        if env is None or env.hull_p_s_w is None or env.hull_fuel_gps is None:
+        if env is None or env.hull_p_s_w is None:
             return math.inf
-        return float(np.interp(p_s_w, env.hull_p_s_w, env.hull_fuel_gps))
+        return interp_list(p_s_w, *env.hull_lists)
 
     def zero_fuel_limit_w(self) -> float:
         env = self.envelope
-        if env is None or env.hull_p_s_w is None or env.hull_fuel_gps is None:
+        if env is None or env.hull_p_s_w is None:
             return -math.inf
-        zero = env.hull_fuel_gps <= 0.0
-        return float(env.hull_p_s_w[zero].max()) if np.any(zero) else -math.inf
+        zero = [p for p, f in zip(*env.hull_lists, strict=True) if f <= 0.0]
+        return max(zero) if zero else -math.inf
+
+
+def interp_list(x: float, xp: list[float], fp: list[float]) -> float:
+    """np.interp(x, xp, fp) for one x over short lists, by its formula (the same float)."""
+    if x < xp[0]:
+        return fp[0]
+    if x > xp[-1]:
+        return fp[-1]
+    j = bisect_right(xp, x) - 1
+    if j >= len(xp) - 1 or xp[j] == x:
+        return fp[j]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    y = slope * (x - xp[j]) + fp[j]
+    if math.isnan(y):
+        y = slope * (x - xp[j + 1]) + fp[j + 1]
+        if math.isnan(y) and fp[j] == fp[j + 1]:
+            y = fp[j]
+    return y
 
 
 class PowerSplitHybrid:

@@ -20,6 +20,7 @@ docs/topologies.md states the measured gaps.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import numpy.typing as npt
@@ -64,6 +65,13 @@ class SplitEnvelope:
     idle: IdleBand | None
     hull_p_s_w: FloatArray | None  # phi's breakpoints (None: S = 1 infeasible)
     hull_fuel_gps: FloatArray | None
+
+    @cached_property
+    def hull_lists(self) -> tuple[list[float], list[float]]:
+        """phi's breakpoints and fuel as lists (the law reads them per candidate)."""
+        if self.hull_p_s_w is None or self.hull_fuel_gps is None:
+            return [], []
+        return self.hull_p_s_w.tolist(), self.hull_fuel_gps.tolist()
 
     def point(self, p_s_w: float) -> tuple[float, float, float, bool] | None:
         """(omega_c, tau_c, fuel, idle) of the least-fuel polyline point at P_s, or None.

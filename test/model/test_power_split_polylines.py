@@ -17,7 +17,7 @@ from hev_em.cycles import load_cycle
 from hev_em.model.convex import lower_hull, rising_lower_hull
 from hev_em.model.demand import demand_series
 from hev_em.model.params import load_vehicle
-from hev_em.model.power_split import PowerSplitHybrid
+from hev_em.model.power_split import PowerSplitHybrid, interp_list
 from hev_em.model.power_split_envelope import MERGE_W, SplitEnvelope, SplitEnvelopes
 from hev_em.model.topology import BOUND_TOL_W
 
@@ -184,3 +184,13 @@ def test_lower_hull_equals_the_plain_chain_with_and_without_merging() -> None:
 def test_rising_lower_hull_refuses_no_points() -> None:
     with pytest.raises(ValueError, match="one or more points"):
         rising_lower_hull(np.empty(0), np.empty(0), MERGE_W)
+
+
+def test_phi_read_from_lists_is_np_interp() -> None:
+    """SplitEngineOn reads phi with interp_list: the very float np.interp gives."""
+    rng = np.random.default_rng(5)
+    for _ in range(2000):
+        xp = np.unique(rng.uniform(-3e4, 3e4, int(rng.integers(1, 30))))
+        fp = np.cumsum(rng.uniform(0.0, 2.0, xp.size))
+        for x in [*rng.uniform(-4e4, 4e4, 5), *xp[:3], xp[-1]]:
+            assert interp_list(float(x), xp.tolist(), fp.tolist()) == float(np.interp(x, xp, fp))
