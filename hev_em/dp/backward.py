@@ -30,7 +30,6 @@ import numpy as np
 import numpy.typing as npt
 
 from hev_em.dp.grid import Grid, floor_snapped, snap
-from hev_em.dp.stage_values import stage_values, window_min_into
 from hev_em.dp.stages import Stage
 
 FloatArray = npt.NDArray[np.float64]
@@ -121,6 +120,8 @@ def stage_moves(stage: Stage, delta: float, de_j: float) -> Moves:
 
 def window_min(x: FloatArray, w: int) -> FloatArray:
     """out[r] = min(x[r : r + w]) for r = 0 .. len(x) - w, by doubling: O(n log w)."""
+    from hev_em.dp.stage_values import window_min_into  # compiled: load numba on first use
+
     xs = np.ascontiguousarray(x, dtype=np.float64)
     out = np.empty(xs.size - w + 1)
     window_min_into(xs, w, out, np.empty(xs.size), np.empty(xs.size))
@@ -263,6 +264,8 @@ def _stage_values(
 ) -> FloatArray:
     """V_k on nodes lo..hi from V_{k+1} (in vpad), all decisions of the stage; vpad may
     hold several value rows (one per engine state), each answered in its own row."""
+    from hev_em.dp.stage_values import stage_values  # compiled: load numba on first use
+
     rows = vpad if vpad.ndim == 2 else vpad[None, :]
     out = stage_values(rows, pad, lo, hi, *mv.packed, ramp, NARROW)
     return out if vpad.ndim == 2 else out[0]

@@ -33,7 +33,6 @@ from hev_em.dp.backward import (
 )
 from hev_em.dp.forward import _LEFT, DpPolicy, _costate_gpj, _pick
 from hev_em.dp.grid import Grid
-from hev_em.dp.stage_values import engine_stage
 from hev_em.dp.stages import Stage
 from hev_em.model.demand import Demand
 from hev_em.model.engine_state import TIME_TOL_S, EngineState, StartRules
@@ -141,6 +140,8 @@ def solve_backward_engine(
 ) -> EngineBackward:
     """Fill V_N .. V_0 over (engine state, node); V_N = 0 at E_ref (or >= E_ref) in every
     engine state, inf elsewhere (module doc)."""
+    from hev_em.dp.stage_values import engine_stage  # compiled: load numba on first use
+
     lay = EngineLayout.of(rules, stages)
     n, m_nodes, n_s = len(stages), grid.n_nodes, lay.n_states
     su = setup(stages, grid, i0)

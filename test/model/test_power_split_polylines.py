@@ -1,7 +1,8 @@
 """The compiled S/P-HEV polylines and hulls equal, bit for bit, their numpy statement.
 
 The references below are the interpreted numpy code the compiled kernels replaced
-(power_split_polylines, convex): the same points, the same phi, the same best point,
+(power_split_polylines, rising_hull; the chain is convex.lower_hull): the same points,
+the same phi, the same best point,
 on the ticks of a bundled cycle and on random point clouds with ties and collinear runs.
 """
 
@@ -14,31 +15,17 @@ import numpy.typing as npt
 import pytest
 
 from hev_em.cycles import load_cycle
-from hev_em.model.convex import lower_hull, rising_lower_hull
+from hev_em.model.convex import lower_hull
 from hev_em.model.demand import demand_series
 from hev_em.model.params import load_vehicle
 from hev_em.model.power_split import PowerSplitHybrid, interp_list
 from hev_em.model.power_split_envelope import MERGE_W, SplitEnvelope, SplitEnvelopes
+from hev_em.model.rising_hull import _chain, rising_lower_hull
 from hev_em.model.topology import BOUND_TOL_W
 
 F = npt.NDArray[np.float64]
 VEHICLE = load_vehicle(Path(__file__).resolve().parents[2] / "config" / "sp_hev.yaml")
 MODEL = PowerSplitHybrid(VEHICLE)
-
-
-def chain_ref(x: F, y: F, merge_w: float | None) -> npt.NDArray[np.intp]:
-    hull: list[int] = []
-    for k in range(x.size):
-        if merge_w is not None and hull and x[k] - x[hull[-1]] <= merge_w:
-            continue
-        while len(hull) >= 2:
-            i, j = hull[-2], hull[-1]
-            if (y[j] - y[i]) * (x[k] - x[i]) >= (y[k] - y[i]) * (x[j] - x[i]):
-                hull.pop()
-            else:
-                break
-        hull.append(k)
-    return np.asarray(hull, dtype=np.intp)
 
 
 def rising_ref(x: F, y: F, merge_w: float) -> tuple[F, F]:
@@ -49,7 +36,7 @@ def rising_ref(x: F, y: F, merge_w: float) -> tuple[F, F]:
     keep[0] = True
     keep[1:] = f[1:] < best_right[:-1]
     p, f = p[keep][::-1], f[keep][::-1]
-    idx = chain_ref(p, f, merge_w)
+    idx = lower_hull(p, f, merge_w)
     return p[idx], f[idx]
 
 
@@ -173,12 +160,13 @@ def test_rising_lower_hull_equals_the_plain_sort_and_chain(seed: int) -> None:
     assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
 
 
-def test_lower_hull_equals_the_plain_chain_with_and_without_merging() -> None:
+def test_the_compiled_chain_is_convex_lower_hull_with_and_without_merging() -> None:
     rng = np.random.default_rng(3)
     x = np.sort(np.round(rng.uniform(0.0, 1e5, 4001), 1))
     y = 1e-10 * x**2 + rng.uniform(0.0, 1e-3, x.size)
     for merge in (None, 0.0, 0.5):
-        assert np.array_equal(lower_hull(x, y, merge), chain_ref(x, y, merge))
+        got = _chain(x, y, merge is not None, 0.0 if merge is None else merge)
+        assert np.array_equal(got, lower_hull(x, y, merge))
 
 
 def test_rising_lower_hull_refuses_no_points() -> None:
