@@ -9,6 +9,9 @@ Writes bench/results/dp.md and prints it. Targets (issue 5):
 * grid convergence: the two finest resolutions differ by < 0.05 %;
 * DP <= Sim3 corrected + 0.2 %, and Sim3 corrected - DP <= 1.5 %.
 
+Issue 15 tightens the first two (NEDC <= 0.3 s; the day <= 10 s and 1 GB) and adds the
+S/P-HEV (config/sp_hev.yaml) on WLTC 3b at the default resolution in <= 1.5 s.
+
 Runs that measure memory are made in a fresh subprocess (peak RSS from
 getrusage), so they are not flattered by memory the parent already holds.
 """
@@ -39,7 +42,9 @@ from hev_em.dp import build_stages, solve_dp  # noqa: E402
 from hev_em.dp.backward import solve_backward  # noqa: E402
 from hev_em.dp.grid import make_grid  # noqa: E402
 from hev_em.dp.reference import reference_value  # noqa: E402
+from hev_em.dp.solve import DEFAULT_SOE_RES  # noqa: E402
 from hev_em.model.demand import DemandSeries, demand_series  # noqa: E402
+from hev_em.model.factory import make_topology  # noqa: E402
 from hev_em.model.parallel_hybrid import ParallelHybrid  # noqa: E402
 from hev_em.model.params import load_vehicle  # noqa: E402
 from hev_em.share import default_vehicle_path  # noqa: E402
@@ -135,6 +140,7 @@ def nedc_speed(
     ref = reference_value(stages, grid, round(grid.position(0, e_ref)))
     t_ref = time.perf_counter() - t0
     ok = med["total"] <= 0.5
+    ok15 = med["total"] <= 0.3
     lines = [
         "## NEDC at 0.005 % SOE resolution (10,001 nodes, 1180 steps)",
         "",
@@ -142,7 +148,7 @@ def nedc_speed(
         f"(stages {med['stages']:.3f}, backward {med['backward']:.3f}, "
         f"forward {med['forward']:.3f}); min {min(w['total'] for w in walls):.3f} s, "
         f"max {max(w['total'] for w in walls):.3f} s: **{'meets' if ok else 'MISSES'}** "
-        "the 0.5 s target",
+        f"the 0.5 s target, **{'meets' if ok15 else 'MISSES'}** issue 15's 0.3 s",
         f"- first run in a fresh process (memory not yet touched): {cold['wall_s']:.3f} s",
         f"- fuel {fuel:.4f} g (forward run through the plant)",
         f"- straightforward grid DP (every move on every node, hev_em.dp.reference): "
@@ -227,13 +233,15 @@ def day_and_scaling(lengths: tuple[int, ...]) -> tuple[list[str], dict[str, Any]
     results = [in_subprocess(n, DAY_RES) for n in lengths]
     day = results[-1] if lengths[-1] == DAY_STEPS else in_subprocess(DAY_STEPS, DAY_RES)
     ok = day["wall_s"] <= 30.0 and day["peak_rss_mb"] <= 1024.0
+    ok15 = day["wall_s"] <= 10.0 and day["peak_rss_mb"] <= 1024.0
     lines = [
         "## 24-hour cycle at 0.05 % (NEDC repeated 73.2 times, 86,400 steps, 1001 nodes)",
         "",
         f"- wall {day['wall_s']:.2f} s (stages {day['parts']['stages']:.2f}, backward "
         f"{day['parts']['backward']:.2f}, forward {day['parts']['forward']:.2f}); peak RSS of "
         f"the whole process {day['peak_rss_mb']:.0f} MB ({day['rss_before_mb']:.0f} MB of it "
-        f"before the DP started): **{'meets' if ok else 'MISSES'}** 30 s and 1 GB",
+        f"before the DP started): **{'meets' if ok else 'MISSES'}** 30 s and 1 GB, "
+        f"**{'meets' if ok15 else 'MISSES'}** issue 15's 10 s and 1 GB",
         f"- fuel {day['fuel_g']:.1f} g, end SOE {day['soe_end']:.6f}",
         "- V is stored in float32 relative to each stage's minimum beyond 32 MB "
         "(~1e-5 g resolution; every fuel of the forward run is float64 through the plant)",
@@ -255,6 +263,33 @@ def day_and_scaling(lengths: tuple[int, ...]) -> tuple[list[str], dict[str, Any]
         )
     lines.append("")
     return lines, {"day": day, "scaling": results}
+
+
+def sp_hev_wltc(repeats: int) -> tuple[list[str], dict[str, Any]]:
+    """The S/P-HEV on WLTC 3b at the default resolution: median of runs in one process."""
+    vehicle = load_vehicle(ROOT / "config" / "sp_hev.yaml")
+    demand = demand_series(vehicle, load_cycle("wltc3b"))
+    solve_dp(make_topology(vehicle), demand, progress=False)  # warm-up: compiled kernels
+    walls: list[dict[str, float]] = []
+    fuel = 0.0
+    for _ in range(repeats):
+        r = solve_dp(make_topology(vehicle), demand, progress=False)  # envelopes built anew
+        walls.append(r.wall_s)
+        fuel = r.fuel_g
+    med = {k: statistics.median(w[k] for w in walls) for k in walls[0]}
+    ok = med["total"] <= 1.5
+    lines = [
+        f"## S/P-HEV (config/sp_hev.yaml) on WLTC 3b at the default resolution "
+        f"({100 * DEFAULT_SOE_RES:g} %, {r.grid.n_nodes} nodes, {demand.n_steps} steps)",
+        "",
+        f"- median of {repeats} runs, each on a newly built model (its envelopes built anew): "
+        f"total {med['total']:.3f} s (stages {med['stages']:.3f}, backward "
+        f"{med['backward']:.3f}, forward {med['forward']:.3f}): "
+        f"**{'meets' if ok else 'MISSES'}** issue 15's 1.5 s",
+        f"- fuel {fuel:.4f} g (forward run through the plant)",
+        "",
+    ]
+    return lines, {"median": med, "fuel_g": fuel}
 
 
 def main() -> None:
@@ -279,6 +314,8 @@ def main() -> None:
         "",
     ]
     part, _ = nedc_speed(model, demand, 5 if args.quick else 9)
+    lines += part
+    part, _ = sp_hev_wltc(3 if args.quick else 5)
     lines += part
     part, _ = convergence(model, demand, CONVERGENCE)
     lines += part
