@@ -10,6 +10,13 @@ python3-pydantic-pip:  # pydantic 2: Ubuntu 24.04's python3-pydantic is 1.10 (th
   ubuntu:
     pip:
       packages: ["pydantic>=2,<3"]
+python3-numba-pip:  # numba 0.68 (numpy 2.4): Ubuntu 24.04's python3-numba is older
+  debian:
+    pip:
+      packages: [numba]
+  ubuntu:
+    pip:
+      packages: [numba]
 python3-mcap-pip:
   debian:
     pip:

@@ -15,6 +15,7 @@ from plain_install import ROOT
 #: in package.xml.
 KEYS = {
     "numpy": "python3-numpy",
+    "numba": "python3-numba-pip",
     "yaml": "python3-yaml",
     "matplotlib": "python3-matplotlib",
     "tqdm": "python3-tqdm",
