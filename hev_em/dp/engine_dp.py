@@ -119,16 +119,6 @@ class EngineBackward:
         return float(self.rows[0, s0, self.i0]) + float(self.base_g[0])
 
 
-#: A branch without decisions (its packed moves are never read).
-_NONE = Moves((), None, None)
-
-
-def _split(mv: Moves) -> tuple[Moves | None, Moves | None]:
-    on = Moves(mv.pieces, mv.floor_move, None) if (mv.pieces or mv.floor_move) else None
-    off = Moves((), None, mv.off_window) if mv.off_window is not None else None
-    return on, off
-
-
 def solve_backward_engine(
     stages: Sequence[Stage],
     grid: Grid,
@@ -157,25 +147,10 @@ def solve_backward_engine(
     for k in range(n - 1, -1, -1):
         mv = moves[k]
         lo, hi = su.bounds(k, b_lo, b_hi, grid)
-        on_mv, off_mv = _split(mv)
         may_stop = np.array([lay.may_stop(k, c) for c in range(1, lay.c_on + 1)])
         free = stages[k].forced
         may_start = np.array([free or lay.may_start(k, c) for c in range(1, lay.c_off + 1)])
-        vk = engine_stage(
-            vpad,
-            pad,
-            lo,
-            hi,
-            (on_mv or _NONE).packed,
-            on_mv is not None,
-            (off_mv or _NONE).packed,
-            off_mv is not None,
-            may_stop,
-            may_start,
-            start_g,
-            ramp,
-            NARROW,
-        )
+        vk = engine_stage(vpad, pad, lo, hi, mv.packed, may_stop, may_start, start_g, ramp, NARROW)
         b_lo, b_hi = lo, hi
         vpad[:, pad : pad + lo] = INF
         vpad[:, pad + lo : pad + hi + 1] = vk

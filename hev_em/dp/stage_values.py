@@ -129,10 +129,7 @@ def engine_stage(
     pad: int,
     lo: int,
     hi: int,
-    on: tuple[FloatArray, int, float, bool, int, int, bool],
-    has_on: bool,
-    off: tuple[FloatArray, int, float, bool, int, int, bool],
-    has_off: bool,
+    moves: tuple[FloatArray, int, float, bool, int, int, bool],
     may_stop: npt.NDArray[np.bool_],
     may_start: npt.NDArray[np.bool_],
     start_g: float,
@@ -140,16 +137,24 @@ def engine_stage(
     narrow: int,
 ) -> FloatArray:
     """V_k over (engine state, node) of hev_em.dp.engine_dp: rows 0 .. c_on - 1 are (on,
-    c = 1 ..), the rest (off, c = 1 ..); on and off are the stage's moves split by engine
-    state; may_stop[c - 1] / may_start[c - 1]: the state's c steps lasted their minimum."""
+    c = 1 ..), the rest (off, c = 1 ..); the engine-on states take the stage's pieces and
+    floor move, the engine-off states its window (moves: Moves.packed);
+    may_stop[c - 1] / may_start[c - 1]: the state's c steps lasted their minimum."""
+    pieces, floor_m, floor_cost, has_floor, off_a, off_b, has_off = moves
     c_on, c_off = may_stop.size, may_start.size
     n = hi - lo + 1
     on_all = np.full((c_on, n), np.inf)
     off_all = np.full((c_off, n), np.inf)
-    if has_on:
-        on_all = stage_values(vpad[:c_on], pad, lo, hi, *on, ramp, narrow)
+    if pieces.shape[0] > 0 or has_floor:
+        on_all = stage_values(
+            vpad[:c_on], pad, lo, hi, pieces, floor_m, floor_cost, has_floor, 0, 0, False,
+            ramp, narrow,
+        )  # fmt: skip
     if has_off:
-        off_all = stage_values(vpad[c_on:], pad, lo, hi, *off, ramp, narrow)
+        off_all = stage_values(
+            vpad[c_on:], pad, lo, hi, pieces[:0], 0, 0.0, False, off_a, off_b, True,
+            ramp, narrow,
+        )  # fmt: skip
     vk = np.empty((c_on + c_off, n))
     for c in range(1, c_on + 1):
         v = on_all[min(c + 1, c_on) - 1]
