@@ -43,7 +43,6 @@
   <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>python3-mcap-ros2-support-pip</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
-  <exec_depend>python3-numba-pip</exec_depend>
   <!-- Ray: only the sweep's ray engine uses it; rosdep installs it when HEV_EM_RAY=1 -->
   <exec_depend condition="$HEV_EM_RAY == 1">python3-ray-pip</exec_depend>
 

@@ -38,13 +38,6 @@ python3-rosbags-pip:
   ubuntu:
     pip:
       packages: [rosbags]
-python3-numba-pip:  # the compiled batch and S/P-HEV kernels; apt's numba may not fit the pinned numpy
-  debian:
-    pip:
-      packages: [numba]
-  ubuntu:
-    pip:
-      packages: [numba]
 python3-ray-pip:  # the sweep's Ray engine only (package.xml: when HEV_EM_RAY=1)
   debian:
     pip:

@@ -25,7 +25,6 @@ KEYS = {
     "mcap": "python3-mcap-pip",
     "mcap_ros2": "python3-mcap-ros2-support-pip",
     "rosbags": "python3-rosbags-pip",
-    "numba": "python3-numba-pip",
     "ray": "python3-ray-pip",
     "pytest": "python3-pytest",
     "hypothesis": "python3-hypothesis",
