@@ -32,11 +32,13 @@ class Battery:
 
     def terminal_from_internal(self, p_s_w: float) -> float:
         """P_b = max(eta_minus * P_s, P_s / eta_plus), eq. (24)."""
-        return max(self.eta_minus * p_s_w, p_s_w / self.eta_plus)
+        a, b = self.eta_minus * p_s_w, p_s_w / self.eta_plus
+        return b if b > a else a  # max(a, b), as the builtin picks (hot path: no call)
 
     def internal_from_terminal(self, p_b_w: float) -> float:
         """Inverse of eq. (24), as in eq. (57): min(P_b / eta_minus, eta_plus * P_b)."""
-        return min(p_b_w / self.eta_minus, self.eta_plus * p_b_w)
+        a, b = p_b_w / self.eta_minus, self.eta_plus * p_b_w
+        return b if b < a else a  # min(a, b)
 
     def soe(self, e_s_j: float) -> float:
         """SOE = E_s / E_cap, eq. (26), as a fraction (not %)."""
@@ -52,6 +54,8 @@ class Battery:
 
     def p_s_limits_w(self, e_s_j: float, dt_s: float) -> tuple[float, float]:
         """Bounds on P_s from the terminal limits (40) and the SOE window over one step."""
-        lo = max(self.internal_from_terminal(self.p_b_min_w), (self.e_min_j - e_s_j) / dt_s)
-        hi = min(self.internal_from_terminal(self.p_b_max_w), (self.e_max_j - e_s_j) / dt_s)
-        return lo, hi
+        lo = self.internal_from_terminal(self.p_b_min_w)
+        hi = self.internal_from_terminal(self.p_b_max_w)
+        w_lo = (self.soe_min * self.e_cap_j - e_s_j) / dt_s  # to e_min_j within the step
+        w_hi = (self.soe_max * self.e_cap_j - e_s_j) / dt_s  # to e_max_j
+        return (w_lo if w_lo > lo else lo), (w_hi if w_hi < hi else hi)

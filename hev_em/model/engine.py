@@ -25,9 +25,10 @@ from hev_em.model.params import EngineParams
 FloatArray = npt.NDArray[np.float64]
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class FuelLine:
-    """The fuel map (33) at one engine speed."""
+    """The fuel map (33) at one engine speed (a record, not changed once built; not frozen
+    because a frozen construction costs several times more in the per-tick path)."""
 
     omega_radps: float
     f1_gps: float  # fuel offset at P_m = 0
@@ -44,7 +45,8 @@ class FuelLine:
     def fuel_rate_gps(self, p_m_w: float) -> float:
         """f(P_m | omega) of eq. (33), g/s."""
         if p_m_w < self.p_m2_w:
-            return max(0.0, self.f1_gps + self.alpha1_gpj * p_m_w)
+            f = self.f1_gps + self.alpha1_gpj * p_m_w
+            return f if f > 0.0 else 0.0  # max(0, f) without the builtin's call cost
         return self.f1_gps + self.alpha1_gpj * self.p_m2_w + self.alpha2_gpj * (p_m_w - self.p_m2_w)
 
 
@@ -60,6 +62,8 @@ class FuelMap:
         self._a2 = [a / p.h_f_jpg for a in p.alpha2_hf]
         self._pmax = [t * w for t, w in zip(p.torque_max_nm, p.speed_radps, strict=True)]
         self._pm2 = [r * pm for r, pm in zip(p.p_m2_fraction, self._pmax, strict=True)]
+        #: The table by speed: (f_1, alpha_1, alpha_2, P_m2, P_max) at each grid speed.
+        self._rows = list(zip(self._f1, self._a1, self._a2, self._pm2, self._pmax, strict=True))
 
     @property
     def speed_range_radps(self) -> tuple[float, float]:
@@ -75,17 +79,14 @@ class FuelMap:
         else:
             i = bisect_right(w, omega_radps) - 1
             t = (omega_radps - w[i]) / (w[i + 1] - w[i])
-
-        def lerp(tab: list[float]) -> float:
-            return tab[i] + t * (tab[i + 1] - tab[i])
-
-        return FuelLine(
+        (f1, a1, a2, pm2, pmax), (f1b, a1b, a2b, pm2b, pmaxb) = self._rows[i], self._rows[i + 1]
+        return FuelLine(  # each coefficient c_i + t * (c_{i+1} - c_i)
             omega_radps,
-            lerp(self._f1),
-            lerp(self._a1),
-            lerp(self._a2),
-            lerp(self._pm2),
-            lerp(self._pmax),
+            f1 + t * (f1b - f1),
+            a1 + t * (a1b - a1),
+            a2 + t * (a2b - a2),
+            pm2 + t * (pm2b - pm2),
+            pmax + t * (pmaxb - pmax),
         )
 
     def fuel_rate_gps(self, p_m_w: FloatArray, omega_radps: float) -> FloatArray:

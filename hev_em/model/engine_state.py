@@ -18,9 +18,10 @@ from hev_em.model.params import EngineParams
 TIME_TOL_S = 1e-9
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class EngineState:
-    """Whether the engine runs, and for how long it has run (or stood) so far, s."""
+    """Whether the engine runs, and for how long it has run (or stood) so far, s. A record,
+    not changed once built (advance returns a new one); not frozen: built every tick."""
 
     on: bool
     for_s: float

@@ -34,8 +34,10 @@ class MotorGenerator:
 
     def mech_from_elec(self, p_e_w: float) -> float:
         """P_em = max(eta_mm * P_e, P_e / eta_gm), eq. (7)."""
-        return max(self.eta_mm * p_e_w, p_e_w / self.eta_gm)
+        a, b = self.eta_mm * p_e_w, p_e_w / self.eta_gm
+        return b if b > a else a  # max(a, b), as the builtin picks (hot path: no call)
 
     def elec_from_mech(self, p_em_w: float) -> float:
         """Inverse of eq. (7), as in eq. (55): min(P_em / eta_mm, eta_gm * P_em)."""
-        return min(p_em_w / self.eta_mm, self.eta_gm * p_em_w)
+        a, b = p_em_w / self.eta_mm, self.eta_gm * p_em_w
+        return b if b < a else a  # min(a, b)

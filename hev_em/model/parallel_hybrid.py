@@ -66,6 +66,7 @@ class ParallelHybrid:
         self.battery = Battery.from_params(vehicle.battery)
         self.r_b = vehicle.chassis.r_b if r_b is None else r_b
         self.drag_when_off = vehicle.engine.drag_when_off
+        self._tick: ParallelEngineOn | None = None  # the last tick's, see engine_on_context
 
     # -- the drive train ---------------------------------------------------------
     def split_power_w(self, d: Demand, engine_on: bool) -> float:
@@ -116,13 +117,19 @@ class ParallelHybrid:
         """Inverse chain (55), (58), (57)."""
         return self.battery.internal_from_terminal(self.mg.elec_from_mech(p_em_w) - p_l_w)
 
+    def tick(self, d: Demand) -> ParallelEngineOn:
+        """What this demand fixes for the tick (engine line, coupling, MG bounds in P_s, the
+        engine-off interval), built once: the law, the plant and shortfall_w of one tick
+        ask about the same Demand (a frozen record), so the last one is kept."""
+        t = self._tick
+        if t is None or t.demand is not d:
+            t = self._tick = ParallelEngineOn(self, d)
+        return t
+
     # -- bounds (38)-(40) and the SOE window ---------------------------------------
     def p_s_battery_limits_w(self, d: Demand, e_s_j: float) -> tuple[float, float]:
         """P_s bounds from the battery (40), the MG (39) and the SOE window."""
-        lo, hi = self.battery.p_s_limits_w(e_s_j, d.dt_s)
-        lo = max(lo, self.p_s_from_p_em(self.mg.p_em_min_w, d.p_l_w))
-        hi = min(hi, self.p_s_from_p_em(self.mg.p_em_max_w, d.p_l_w))
-        return lo, hi
+        return self.tick(d).battery_limits_w(e_s_j)
 
     def p_em_limits_engine_on(self, c: Coupling) -> tuple[float, float]:
         """P_em bounds with the engine running: MG (39) and the layout's, ICE (38)."""
@@ -149,15 +156,15 @@ class ParallelHybrid:
         p_e = self.mg.elec_from_mech(p_em_w)
         p_b = p_e - d.p_l_w  # eq. (28)
         p_s = self.battery.internal_from_terminal(p_b)
+        tick = self.tick(d)
         if engine_on:
-            line = self.engine_line(d)
-            c = self.coupling(d, line)
-            p_m = max(line.p_m1_w, c.p_m_w(p_em_w))  # eq. (14), drag floor
-            fuel = line.fuel_rate_gps(p_m)
+            c = tick.coupling
+            p_m = tick.p_m_w(p_em_w)  # eq. (14), drag floor
+            fuel = tick.line.fuel_rate_gps(p_m)
             omega = d.omega_ice_radps
             p_slip = c.slip_base_w + c.slip_gain * p_em_w if c.slip_gain else c.slip_base_w
         else:  # the crank absorbs the drag (I1) while it turns, 0 without it
-            drag = self.drag_off_w(d)
+            drag = tick.drag_w
             p_m, fuel, omega, p_slip = (-drag if drag else 0.0), 0.0, 0.0, 0.0
         p_brake = p_m - d.p_d_w - p_em_w - p_slip
         return PowerFlow(engine_on, omega, p_m, p_em_w, p_e, p_b, p_s, p_brake, p_slip, fuel)
@@ -166,21 +173,20 @@ class ParallelHybrid:
         self, d: Demand, e_s_j: float, engine_on: bool
     ) -> tuple[float, float] | None:
         """The interval of feasible P_em for (d, E_s, S), or None if empty."""
-        lo_s, hi_s = self.p_s_battery_limits_w(d, e_s_j)
+        tick = self.tick(d)
+        lo_s, hi_s = tick.battery_limits_w(e_s_j)
         lo = self.p_em_from_p_s(lo_s, d.p_l_w)
         hi = self.p_em_from_p_s(hi_s, d.p_l_w)
-        if engine_on:
-            e_lo, e_hi = self.p_em_limits_engine_on(self.coupling(d, self.engine_line(d)))
-        else:
-            e_lo, e_hi = self.p_em_interval_engine_off(d)
-        lo, hi = max(lo, e_lo), min(hi, e_hi)
+        e_lo, e_hi = tick.on_p_em_w if engine_on else tick.off_p_em_w
+        lo = e_lo if e_lo > lo else lo  # max(lo, e_lo)
+        hi = e_hi if e_hi < hi else hi  # min(hi, e_hi)
         if lo > hi + BOUND_TOL_W:
             return None
-        return lo, max(lo, hi)
+        return lo, (hi if hi > lo else lo)
 
     # -- the Topology protocol (hev_em.model.topology) ------------------------------
     def engine_on_context(self, d: Demand) -> ParallelEngineOn:
-        return ParallelEngineOn(self, d)
+        return self.tick(d)
 
     def engine_off_limits_w(self, d: Demand, e_s_j: float) -> tuple[float, float] | None:
         em = self.feasible_p_em_w(d, e_s_j, engine_on=False)
@@ -188,11 +194,11 @@ class ParallelHybrid:
             return None
         s_lo = self.p_s_from_p_em(em[0], d.p_l_w)
         s_hi = s_lo if em[1] == em[0] else self.p_s_from_p_em(em[1], d.p_l_w)
-        return s_lo, max(s_lo, s_hi)
+        return s_lo, (s_hi if s_hi > s_lo else s_lo)
 
     def actuators(self, d: Demand, engine_on: bool, p_s_w: float) -> Actuators:
         if not engine_on:
-            lo, hi = self.p_em_interval_engine_off(d)
+            lo, hi = self.tick(d).off_p_em_w
             if lo == hi:  # driving with the engine off: the MG's own point, no round trip
                 return Actuators(lo)
         return Actuators(self.p_em_from_p_s(p_s_w, d.p_l_w))
@@ -224,39 +230,66 @@ class ParallelHybrid:
 
     def shortfall_w(self, d: Demand, flow: PowerFlow) -> float:
         # The fallback books P_m = P_split + P_em (14) even beyond full load (38).
-        beyond = max(0.0, flow.p_m_w - self.engine_line(d).p_max_w) if flow.engine_on else 0.0
+        beyond = max(0.0, flow.p_m_w - self.tick(d).line.p_max_w) if flow.engine_on else 0.0
         unmet = max(0.0, -flow.p_brake_w) + beyond + battery_excess_w(self.battery, flow)
         return shortfall_of(d, unmet)
 
 
 class ParallelEngineOn:
-    """phi(P_s) of one tick (EngineOnTick): the fuel line (33) at the tick's engine speed,
-    P_m = P_split + P_em (14), P_em from P_s through (24), (28), (7)."""
+    """One tick of the P-HEV (EngineOnTick, and what the plant's calls share): phi(P_s) is
+    the fuel line (33) at the tick's engine speed, P_m = P_split + P_em (14), P_em from P_s
+    through (24), (28), (7). What the Demand alone fixes is computed once, here."""
 
-    __slots__ = ("_m", "_d", "line", "coupling")
+    __slots__ = (
+        "_m", "demand", "line", "coupling", "p_m1_w", "drag_w", "on_p_em_w", "off_p_em_w",
+        "_s_mg_w", "_s_on_w", "_e_s_j", "_bat_w",
+    )  # fmt: skip
 
     def __init__(self, model: ParallelHybrid, d: Demand) -> None:
-        self._m, self._d = model, d
-        self.line = model.engine_line(d)
-        self.coupling = model.coupling(d, self.line)
+        self._m, self.demand = model, d
+        line = self.line = model.engine_line(d)
+        self.coupling = model.coupling(d, line)
+        self.p_m1_w = line.p_m1_w
+        self.drag_w = model.drag_off_w(d)  # (I1)
+        self.on_p_em_w = model.p_em_limits_engine_on(self.coupling)  # (38), (39)
+        self.off_p_em_w = model.p_em_interval_engine_off(d)  # (56)
+        p_s_of, p_l = model.p_s_from_p_em, d.p_l_w
+        self._s_mg_w = (p_s_of(model.mg.p_em_min_w, p_l), p_s_of(model.mg.p_em_max_w, p_l))
+        self._s_on_w = (p_s_of(self.on_p_em_w[0], p_l), p_s_of(self.on_p_em_w[1], p_l))
+        self._e_s_j: float | None = None  # battery_limits_w of the last E_s asked
+        self._bat_w = (0.0, 0.0)
+
+    def battery_limits_w(self, e_s_j: float) -> tuple[float, float]:
+        """P_s bounds from the battery (40), the MG (39) and the SOE window at E_s."""
+        if e_s_j != self._e_s_j:  # the law and the plant ask at the same E_s
+            lo, hi = self._m.battery.p_s_limits_w(e_s_j, self.demand.dt_s)
+            m_lo, m_hi = self._s_mg_w
+            self._e_s_j = e_s_j
+            self._bat_w = (m_lo if m_lo > lo else lo), (m_hi if m_hi < hi else hi)
+        return self._bat_w
+
+    def p_m_w(self, p_em_w: float) -> float:
+        """P_m of (14) at P_em, floored at the drag P_m1 (fuel cut-off, (33))."""
+        c = self.coupling
+        p_m = c.base_w + c.gain * p_em_w
+        return p_m if p_m > self.p_m1_w else self.p_m1_w  # max(P_m1, P_m)
 
     def limits_w(self, e_s_j: float) -> tuple[float, float] | None:
-        m, d = self._m, self._d
-        lo_s, hi_s = m.p_s_battery_limits_w(d, e_s_j)
-        em_lo, em_hi = m.p_em_limits_engine_on(self.coupling)
-        lo = max(lo_s, m.p_s_from_p_em(em_lo, d.p_l_w))
-        hi = min(hi_s, m.p_s_from_p_em(em_hi, d.p_l_w))
+        lo, hi = self.battery_limits_w(e_s_j)
+        on_lo, on_hi = self._s_on_w
+        lo = on_lo if on_lo > lo else lo
+        hi = on_hi if on_hi < hi else hi
         if lo > hi + BOUND_TOL_W:
             return None
-        return lo, max(lo, hi)
+        return lo, (hi if hi > lo else lo)
 
     def kinks_w(self) -> tuple[float, ...]:
-        m, d, line, c = self._m, self._d, self.line, self.coupling
+        m, d, line, c = self._m, self.demand, self.line, self.coupling
         fixed = (
             0.0,  # battery, eq. (24)
             m.battery.internal_from_terminal(-d.p_l_w),  # P_e = 0, eq. (7)
         )
-        em_m1, em_m2 = c.p_em_at_w(line.p_m1_w), c.p_em_at_w(line.p_m2_w)
+        em_m1, em_m2 = c.p_em_at_w(self.p_m1_w), c.p_em_at_w(line.p_m2_w)
         if em_m1 is None or em_m2 is None:  # P_m does not depend on P_em: no engine kinks
             return fixed
         return (
@@ -266,13 +299,11 @@ class ParallelEngineOn:
         )
 
     def fuel_gps(self, p_s_w: float) -> float:
-        line = self.line
-        p_em = self._m.p_em_from_p_s(p_s_w, self._d.p_l_w)
-        return line.fuel_rate_gps(max(line.p_m1_w, self.coupling.p_m_w(p_em)))
+        return self.line.fuel_rate_gps(self.p_m_w(self._m.p_em_from_p_s(p_s_w, self.demand.p_l_w)))
 
     def zero_fuel_limit_w(self) -> float:
-        em = self.coupling.p_em_at_w(self.line.p_m1_w)
+        em = self.coupling.p_em_at_w(self.p_m1_w)
         if em is None:  # P_m whatever the MG does: zero fuel nowhere or everywhere
-            burns = self.line.fuel_rate_gps(max(self.line.p_m1_w, self.coupling.base_w)) > 0.0
+            burns = self.line.fuel_rate_gps(max(self.p_m1_w, self.coupling.base_w)) > 0.0
             return float("-inf") if burns else float("inf")
-        return self._m.p_s_from_p_em(em, self._d.p_l_w)
+        return self._m.p_s_from_p_em(em, self.demand.p_l_w)

@@ -28,9 +28,10 @@ BOUND_TOL_W = 1e-6
 SHORTFALL_TOL_W = 1e-3
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class PowerFlow:
-    """Every power of one step, as the plant applies it (SI units)."""
+    """Every power of one step, as the plant applies it (SI units). A record, not changed
+    once built; not frozen because a frozen construction costs several times more per tick."""
 
     engine_on: bool
     omega_ice_radps: float  # 0 when off

@@ -26,9 +26,10 @@ from hev_em.model.topology import Actuators, PowerFlow, Topology
 from hev_em.strategy.modes import Mode, classify
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class PlantStep:
-    """What one step did (the PlantState message in core form)."""
+    """What one step did (the PlantState message in core form). A record, not changed once
+    built; not frozen because a frozen construction costs several times more per tick."""
 
     step: int
     t_s: float  # end of the step

@@ -19,9 +19,10 @@ from hev_em.strategy.modes import Mode, ModeSet
 from hev_em.strategy.starts import StartAwareLaw
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class Command:
-    """An EmCommand in core form."""
+    """An EmCommand in core form (a record, not changed once built; not frozen because a
+    frozen construction costs several times more per tick)."""
 
     step: int
     engine_on: bool  # S

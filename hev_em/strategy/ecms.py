@@ -34,9 +34,14 @@ from hev_em.strategy.modes import Mode, ModeSet, classify
 TIE_TOL_GPS = 1e-12
 
 
-@dataclass(frozen=True, slots=True)
+#: The best engine-on point of a tick, (51)-(53): (phi - lambda*P_s, phi, P_s).
+OnChoice = tuple[float, float, float]
+
+
+@dataclass(slots=True)
 class Decision:
-    """The law's output for one tick."""
+    """The law's output for one tick (a record, not changed once built; not frozen because
+    a frozen construction costs several times more per tick)."""
 
     engine_on: bool  # S
     p_s_w: float  # internal battery power set-point
@@ -88,22 +93,37 @@ class EcmsLaw:
 
     def solve_engine_on(self, d: Demand, e_s_j: float, lam: float) -> Decision | None:
         """Eq. (51)-(53), exactly: the best of the candidates, ties by the stated rule."""
+        best = self.engine_on_choice(d, e_s_j, lam)
+        return None if best is None else self.engine_on_decision(d, best)
+
+    def engine_on_choice(self, d: Demand, e_s_j: float, lam: float) -> OnChoice | None:
+        """(cost, fuel, P_s) of solve_engine_on, without building its Decision."""
         tick = self.plant.engine_on_context(d)
         interval = self._interval(d, e_s_j, tick)
         if interval is None:
             return None
-        best_cost, best_fuel, best_p = 0.0, 0.0, 0.0
-        first = True
-        for p in _candidates(interval[0], interval[1], tick):
-            fuel = tick.fuel_gps(p)
+        fuel_of = tick.fuel_gps
+        cands = _candidates(interval[0], interval[1], tick)
+        best_p = cands[0]
+        best_fuel = fuel_of(best_p)
+        best_cost = best_fuel - lam * best_p
+        for p in cands[1:]:
+            fuel = fuel_of(p)
             cost = fuel - lam * p
-            if first or cost < best_cost - TIE_TOL_GPS:
-                best_cost, best_fuel, best_p, first = cost, fuel, p, False
-            elif cost <= best_cost + TIE_TOL_GPS and (abs(p), p) < (abs(best_p), best_p):
+            if cost < best_cost - TIE_TOL_GPS:
                 best_cost, best_fuel, best_p = cost, fuel, p
-        act = self.plant.actuators(d, True, best_p)
-        mode = classify(True, d.p_d_w, best_p, best_fuel)
-        return Decision(True, best_p, act.p_em_w, best_cost, best_fuel, mode, True, act)
+            elif cost <= best_cost + TIE_TOL_GPS:  # a tie: least |P_s|, then the smaller P_s
+                a, b = abs(p), abs(best_p)
+                if a < b or (a == b and p < best_p):
+                    best_cost, best_fuel, best_p = cost, fuel, p
+        return best_cost, best_fuel, best_p
+
+    def engine_on_decision(self, d: Demand, best: OnChoice) -> Decision:
+        """The Decision of an engine-on choice: its set-points and mode."""
+        cost, fuel, p_s = best
+        act = self.plant.actuators(d, True, p_s)
+        mode = classify(True, d.p_d_w, p_s, fuel)
+        return Decision(True, p_s, act.p_em_w, cost, fuel, mode, True, act)
 
     # -- S = 0 ---------------------------------------------------------------------
     def engine_off_interval_w(self, d: Demand, e_s_j: float) -> tuple[float, float] | None:
@@ -122,30 +142,42 @@ class EcmsLaw:
 
     def solve_engine_off(self, d: Demand, e_s_j: float, lam: float) -> Decision | None:
         """Eq. (54)-(59): MO/R with the engine off, if feasible."""
+        p_s = self.engine_off_choice(d, e_s_j, lam)
+        return None if p_s is None else self.engine_off_decision(d, p_s, lam)
+
+    def engine_off_choice(self, d: Demand, e_s_j: float, lam: float) -> float | None:
+        """The P_s of solve_engine_off (its cost is -lambda * P_s, (59)), or None."""
         interval = self.engine_off_interval_w(d, e_s_j)
         if interval is None:
             return None
         # Cost -lambda*P_s is linear: take the end that lambda prefers (59).
-        p_s = interval[1] if lam >= 0.0 else interval[0]
-        act = self.plant.actuators(d, False, p_s)
-        mode = classify(False, d.p_d_w, p_s, 0.0)
-        return Decision(False, p_s, act.p_em_w, -lam * p_s, 0.0, mode, True, act)
+        return interval[1] if lam >= 0.0 else interval[0]
+
+    def engine_off_decision(self, d: Demand, p_s_w: float, lam: float) -> Decision:
+        """The Decision of an engine-off choice: its set-points and mode."""
+        act = self.plant.actuators(d, False, p_s_w)
+        mode = classify(False, d.p_d_w, p_s_w, 0.0)
+        return Decision(False, p_s_w, act.p_em_w, -lam * p_s_w, 0.0, mode, True, act)
 
     # -- eq. (61) ------------------------------------------------------------------
     def decide(self, d: Demand, e_s_j: float, lam: float) -> Decision:
         """The law (61): the cheaper feasible branch, engine on at a tie."""
-        on = self.solve_engine_on(d, e_s_j, lam)
-        off = self.solve_engine_off(d, e_s_j, lam)
-        if off is not None and (on is None or off.cost_gps < on.cost_gps):
-            return off
+        on = self.engine_on_choice(d, e_s_j, lam)
+        off = self.engine_off_choice(d, e_s_j, lam)
+        if off is not None and (on is None or -lam * off < on[0]):
+            return self.engine_off_decision(d, off, lam)
         if on is not None:
-            return on
+            return self.engine_on_decision(d, on)
         return safe_decision(self.plant, d, e_s_j)
 
 
 def _candidates(lo: float, hi: float, tick: EngineOnTick) -> list[float]:
     """The bounds and the kinks of phi strictly inside them, eq. (53)."""
-    return [lo, hi, *(k for k in tick.kinks_w() if lo < k < hi)]
+    out = [lo, hi]
+    for k in tick.kinks_w():
+        if lo < k < hi:
+            out.append(k)
+    return out
 
 
 def safe_decision(plant: Topology, d: Demand, e_s_j: float | None = None) -> Decision:

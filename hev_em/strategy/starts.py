@@ -48,17 +48,20 @@ class StartAwareLaw:
         law = self.law
         if engine is None or self.rules.free:
             return law.decide(d, e_s_j, lam)
-        on = law.solve_engine_on(d, e_s_j, lam)
-        off = law.solve_engine_off(d, e_s_j, lam)
+        on = law.engine_on_choice(d, e_s_j, lam)
+        off = law.engine_off_choice(d, e_s_j, lam)
         if not self.rules.allowed(engine, not engine.on):  # (E6): hold while a minimum runs
-            held = on if engine.on else off
-            other = off if engine.on else on
-            best = held if held is not None else other
-            return best if best is not None else safe_decision(law.plant, d, e_s_j)
-        if on is None or off is None:
-            best = on if off is None else off
-            return best if best is not None else safe_decision(law.plant, d, e_s_j)
-        pen = self.penalty_gps(engine)
-        if engine.on:  # (E5): stop only if off is cheaper by the stop's share
-            return off if off.cost_gps + pen < on.cost_gps else on
-        return on if on.cost_gps + pen < off.cost_gps else off  # (E4)
+            held_feasible = (on if engine.on else off) is not None
+            choose_on = engine.on if held_feasible else on is not None
+        elif on is None or off is None:
+            choose_on = off is None
+        else:
+            pen = self.penalty_gps(engine)
+            off_cost = -lam * off  # (59)
+            if engine.on:  # (E5): stop only if off is cheaper by the stop's share
+                choose_on = not off_cost + pen < on[0]
+            else:  # (E4)
+                choose_on = on[0] + pen < off_cost
+        if choose_on or off is None:
+            return safe_decision(law.plant, d, e_s_j) if on is None else law.engine_on_decision(d, on)
+        return law.engine_off_decision(d, off, lam)
