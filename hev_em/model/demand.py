@@ -78,8 +78,13 @@ class DemandSeries:
         gear, slip = int(self.gear[k]), bool(self.clutch_slipping[k])
         return Demand(k, t, dt, v, acc, grade, gear, w_d, tau_d, p_d, p_l, w_ice, slip)
 
+    @cached_property
+    def _steps(self) -> tuple[Demand, ...]:
+        """Every step's Demand, built once: a Demand is frozen, so runs share them."""
+        return tuple(self.at(k) for k in range(self.n_steps))
+
     def steps(self) -> list[Demand]:
-        return [self.at(k) for k in range(self.n_steps)]
+        return list(self._steps)
 
 
 def kickdown(

@@ -67,6 +67,8 @@ class ParallelHybrid:
         self.r_b = vehicle.chassis.r_b if r_b is None else r_b
         self.drag_when_off = vehicle.engine.drag_when_off
         self._tick: ParallelEngineOn | None = None  # the last tick's, see engine_on_context
+        #: (eta_minus, eta_plus, eta_mm, eta_gm) of (24) and (7), for ParallelEngineOn.fuel_gps.
+        self.etas = (self.battery.eta_minus, self.battery.eta_plus, self.mg.eta_mm, self.mg.eta_gm)
 
     # -- the drive train ---------------------------------------------------------
     def split_power_w(self, d: Demand, engine_on: bool) -> float:
@@ -299,7 +301,15 @@ class ParallelEngineOn:
         )
 
     def fuel_gps(self, p_s_w: float) -> float:
-        return self.line.fuel_rate_gps(self.p_m_w(self._m.p_em_from_p_s(p_s_w, self.demand.p_l_w)))
+        # The law's most frequent call: p_em_from_p_s and p_m_w written out, the same
+        # operations in the same order, (24), (28), (7), (14).
+        eta_minus, eta_plus, eta_mm, eta_gm = self._m.etas
+        a, b = eta_minus * p_s_w, p_s_w / eta_plus
+        p_e = (b if b > a else a) + self.demand.p_l_w
+        a, b = eta_mm * p_e, p_e / eta_gm
+        c = self.coupling
+        p_m = c.base_w + c.gain * (b if b > a else a)
+        return self.line.fuel_rate_gps(p_m if p_m > self.p_m1_w else self.p_m1_w)
 
     def zero_fuel_limit_w(self) -> float:
         em = self.coupling.p_em_at_w(self.p_m1_w)

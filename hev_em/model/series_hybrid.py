@@ -31,7 +31,7 @@ p_brake holds as for the P-HEV.
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
+from bisect import bisect_left, bisect_right
 from functools import lru_cache
 
 import numpy as np
@@ -93,13 +93,42 @@ class SeriesHybrid:
         self.kink_p_g_w = tuple(
             self.generator.elec_from_mech(p) for p in self._fit_p if 0.0 < p < self.p_gm_max_w
         )
+        #: The generator's electric limit P_g at P_gm,max (9).
+        self.p_g_max_w = self.generator.elec_from_mech(self.p_gm_max_w)
+        #: The e-line's samples as floats, for speed_at.
+        self._eline_p = [float(x) for x in self.eline.p_m_w]
+        self._eline_w = [float(x) for x in self.eline.omega_radps]
+        self._tick: SeriesEngineOn | None = None  # the last tick's, see tick()
 
     # -- components --------------------------------------------------------------------
     def fuel_rate_gps(self, p_m_w: float) -> float:
         """Engine-on fuel (4) at P_m on the convex e-line fit; P_m < 0 is not reachable."""
-        p = min(max(p_m_w, 0.0), self._fit_p[-1])
-        i = min(bisect_right(self._fit_p, p) - 1, len(self._fit_s) - 1)
-        return self._fit_f[i] + self._fit_s[i] * (p - self._fit_p[i])
+        fit_p, top = self._fit_p, self._fit_p[-1]
+        p = 0.0 if 0.0 > p_m_w else p_m_w  # min(max(P_m, 0), top), as the builtins pick
+        p = top if top < p else p
+        i = bisect_right(fit_p, p) - 1
+        last = len(self._fit_s) - 1
+        i = last if last < i else i
+        return self._fit_f[i] + self._fit_s[i] * (p - fit_p[i])
+
+    def speed_at(self, p_m_w: float) -> float:
+        """The e-line speed at P_m: ELine.speed_at (the nearest sample), on float lists."""
+        p, last = self._eline_p, len(self._eline_p) - 1
+        # np.searchsorted (side 'left', NaN after every number), clipped to the last sample
+        k = last if p_m_w != p_m_w else bisect_left(p, p_m_w)
+        k = last if k > last else k
+        if k > 0 and abs(p[k - 1] - p_m_w) < abs(p[k] - p_m_w):
+            k -= 1
+        return self._eline_w[k]
+
+    def tick(self, d: Demand) -> SeriesEngineOn:
+        """What this demand fixes for the tick (traction interval, the P_s ends before the
+        battery's bounds), built once: the law, the plant and shortfall_w of one tick ask
+        about the same Demand (a frozen record), so the last one is kept."""
+        t = self._tick
+        if t is None or t.demand is not d:
+            t = self._tick = SeriesEngineOn(self, d)
+        return t
 
     def traction(self, d: Demand) -> Traction:
         """Traction motor electric power P_e2 (+ = generating): the interval it may take.
@@ -136,11 +165,12 @@ class SeriesHybrid:
         self, d: Demand, e_s_j: float, lo: float, hi: float
     ) -> tuple[float, float] | None:
         """[lo, hi] within the battery's P_s bounds (40) and the SOE window; None if empty."""
-        b_lo, b_hi = self.battery.p_s_limits_w(e_s_j, d.dt_s)
-        lo, hi = max(lo, b_lo), min(hi, b_hi)
+        b_lo, b_hi = self.tick(d).battery_w(e_s_j)
+        lo = b_lo if b_lo > lo else lo  # max(lo, b_lo)
+        hi = b_hi if b_hi < hi else hi  # min(hi, b_hi)
         if lo > hi + BOUND_TOL_W:
             return None
-        return lo, max(lo, hi)
+        return lo, (hi if hi > lo else lo)
 
     # -- physics of a set-point ------------------------------------------------------------
     def flow(self, d: Demand, engine_on: bool, p_gm_w: float, p_em2_w: float) -> PowerFlow:
@@ -152,7 +182,7 @@ class SeriesHybrid:
         p_s = self.battery.internal_from_terminal(p_b)
         if engine_on:
             p_m, fuel = p_gm_w, self.fuel_rate_gps(p_gm_w)
-            omega = self.eline.speed_at(max(p_gm_w, 0.0))
+            omega = self.speed_at(0.0 if 0.0 > p_gm_w else p_gm_w)  # max(P_gm, 0)
         else:
             p_m, fuel, omega = 0.0, 0.0, 0.0
         p_em = p_gm_w + p_em2_w
@@ -163,30 +193,29 @@ class SeriesHybrid:
 
     def _split(self, d: Demand, engine_on: bool, p_s_w: float) -> tuple[float, float]:
         """(P_g, P_e2) realising P_s at least fuel: regenerate first, the generator the rest."""
-        e_lo, e_hi, _ = self.traction(d)
+        e_lo, e_hi, _ = self.tick(d).traction
         q = self.q_from_p_s(p_s_w, d.p_l_w)
         # Driving: the motor's own point, no round trip through the battery.
         p_e2 = e_lo if e_lo == e_hi else min(max(q, e_lo), e_hi)
         if not engine_on:
             return 0.0, p_e2
-        p_g = min(max(q - p_e2, 0.0), self.generator.elec_from_mech(self.p_gm_max_w))
-        return p_g, p_e2
+        p_g = q - p_e2
+        p_g = 0.0 if 0.0 > p_g else p_g  # min(max(Q - P_e2, 0), P_g,max), as the builtins pick
+        return (self.p_g_max_w if self.p_g_max_w < p_g else p_g), p_e2
 
     # -- the Topology protocol (hev_em.model.topology) ----------------------------------
     def engine_on_context(self, d: Demand) -> SeriesEngineOn:
-        return SeriesEngineOn(self, d)
+        return self.tick(d)
 
     def engine_off_limits_w(self, d: Demand, e_s_j: float) -> tuple[float, float] | None:
-        e_lo, e_hi, _ = self.traction(d)
-        lo = self.p_s_from_q(e_lo, d.p_l_w)
-        hi = lo if e_hi == e_lo else self.p_s_from_q(e_hi, d.p_l_w)
+        lo, hi = self.tick(d).off_p_s_w
         return self.clip_to_battery(d, e_s_j, lo, hi)
 
     def actuators(self, d: Demand, engine_on: bool, p_s_w: float) -> Actuators:
         p_g, p_e2 = self._split(d, engine_on, p_s_w)
         p_gm = self.generator.mech_from_elec(p_g)
         # Driving: exactly -P_d (or the motor's limit); braking: the regenerated share.
-        p_em2 = self.traction_mech_w(d)[0] if d.p_d_w >= 0.0 else self.motor.mech_from_elec(p_e2)
+        p_em2 = self.tick(d).traction_mech_w[0] if d.p_d_w >= 0.0 else self.motor.mech_from_elec(p_e2)
         return Actuators(p_gm + p_em2, p_gm, p_em2)
 
     def apply(
@@ -198,18 +227,15 @@ class SeriesHybrid:
         and is not read. A battery bound is met by the least-fuel split of the nearest
         feasible P_s; None when no P_s is feasible for this S.
         """
-        interval = (
-            self.engine_on_context(d).limits_w(e_s_j)
-            if engine_on
-            else self.engine_off_limits_w(d, e_s_j)
-        )
+        tick = self.tick(d)
+        interval = tick.limits_w(e_s_j) if engine_on else self.engine_off_limits_w(d, e_s_j)
         if interval is None:
             return None
         reasons = []
-        _, _, beyond = self.traction(d)
+        _, _, beyond = tick.traction
         if beyond:
             reasons.append(f"P_d {d.p_d_w:.1f} W beyond the traction motor")
-        t_lo, t_hi = self.traction_mech_w(d)
+        t_lo, t_hi = tick.traction_mech_w
         p_em2 = act.p_em2_w
         if p_em2 < t_lo - BOUND_TOL_W or p_em2 > t_hi + BOUND_TOL_W:
             reasons.append(f"traction {p_em2:.1f} W outside [{t_lo:.1f}, {t_hi:.1f}]")
@@ -239,10 +265,11 @@ class SeriesHybrid:
         least discharge its limits allow. With no feasible P_s at all (demand beyond
         generator plus battery), the generator runs at its limit and the result is flagged.
         """
-        interval = self.engine_on_context(d).limits_w(e_s_j)
-        beyond = self.traction(d)[2]
+        tick = self.tick(d)
+        interval = tick.limits_w(e_s_j)
+        beyond = tick.traction[2]
         if interval is None:
-            t = self.traction_mech_w(d)[0]
+            t = tick.traction_mech_w[0]
             return Actuators(self.p_gm_max_w + t, self.p_gm_max_w, t), True
         lo, hi = interval
         p_s = min(max(0.0, lo), hi)
@@ -257,42 +284,62 @@ class SeriesHybrid:
 
 
 class SeriesEngineOn:
-    """phi(P_s) of one tick (EngineOnTick): the generator takes what Q = P_b + P_L asks
-    beyond the traction motor's regeneration, the engine burns the e-line fit (4) of it."""
+    """One tick of the S-HEV (EngineOnTick, and what the plant's calls share): the generator
+    takes what Q = P_b + P_L asks beyond the traction motor's regeneration, the engine burns
+    the e-line fit (4) of it. What the Demand alone fixes is computed once, here."""
 
-    __slots__ = ("_m", "_d", "traction")
+    __slots__ = (
+        "_m", "demand", "traction", "traction_mech_w", "_on_w", "off_p_s_w", "_kinks_w",
+        "_e_s_j", "_bat_w",
+    )  # fmt: skip
 
     def __init__(self, model: SeriesHybrid, d: Demand) -> None:
-        self._m, self._d = model, d
+        self._m, self.demand = model, d
         self.traction = model.traction(d)
+        self.traction_mech_w = model.traction_mech_w(d)
+        e_lo, e_hi, _ = self.traction
+        p_l = d.p_l_w
+        lo = model.p_s_from_q(e_lo, p_l)  # generator idle, least regeneration
+        hi = model.p_s_from_q(e_hi + model.p_g_max_w, p_l)  # full regeneration and generator
+        self._on_w = (lo, hi)
+        self.off_p_s_w = (lo, lo if e_hi == e_lo else model.p_s_from_q(e_hi, p_l))  # engine off
+        self._kinks_w: tuple[float, ...] | None = None
+        self._e_s_j: float | None = None  # battery_w of the last E_s asked
+        self._bat_w = (0.0, 0.0)
+
+    def battery_w(self, e_s_j: float) -> tuple[float, float]:
+        """The battery's P_s bounds (40) and the SOE window at E_s (the law and the plant ask
+        at the same E_s)."""
+        if e_s_j != self._e_s_j:
+            self._e_s_j = e_s_j
+            self._bat_w = self._m.battery.p_s_limits_w(e_s_j, self.demand.dt_s)
+        return self._bat_w
 
     def limits_w(self, e_s_j: float) -> tuple[float, float] | None:
-        m, d = self._m, self._d
-        e_lo, e_hi, _ = self.traction
-        g_max = m.generator.elec_from_mech(m.p_gm_max_w)
-        lo = m.p_s_from_q(e_lo, d.p_l_w)  # generator idle, least regeneration
-        hi = m.p_s_from_q(e_hi + g_max, d.p_l_w)  # full regeneration and generator
-        return m.clip_to_battery(d, e_s_j, lo, hi)
+        lo, hi = self._on_w
+        return self._m.clip_to_battery(self.demand, e_s_j, lo, hi)
 
     def kinks_w(self) -> tuple[float, ...]:
-        m, p_l = self._m, self._d.p_l_w
-        e_hi = self.traction[1]
-        return (
-            0.0,  # battery, eq. (24)
-            m.p_s_from_q(e_hi, p_l),  # generator starts: P_g = 0
-            *(m.p_s_from_q(e_hi + p_g, p_l) for p_g in m.kink_p_g_w),  # e-line fit
-        )
+        if self._kinks_w is None:
+            m, p_l = self._m, self.demand.p_l_w
+            e_hi = self.traction[1]
+            self._kinks_w = (
+                0.0,  # battery, eq. (24)
+                m.p_s_from_q(e_hi, p_l),  # generator starts: P_g = 0
+                *(m.p_s_from_q(e_hi + p_g, p_l) for p_g in m.kink_p_g_w),  # e-line fit
+            )
+        return self._kinks_w
 
     def fuel_gps(self, p_s_w: float) -> float:
         m = self._m
-        p_g = max(0.0, m.q_from_p_s(p_s_w, self._d.p_l_w) - self.traction[1])
-        return m.fuel_rate_gps(m.generator.mech_from_elec(p_g))
+        p_g = m.q_from_p_s(p_s_w, self.demand.p_l_w) - self.traction[1]
+        return m.fuel_rate_gps(m.generator.mech_from_elec(p_g if p_g > 0.0 else 0.0))
 
     def zero_fuel_limit_w(self) -> float:
         m = self._m
         if m.idle_fuel_gps > 0.0:  # a running engine always burns its idle fuel
             return -math.inf
-        return m.p_s_from_q(self.traction[1], self._d.p_l_w)
+        return m.p_s_from_q(self.traction[1], self.demand.p_l_w)
 
 
 def fit_report(model: SeriesHybrid) -> dict[str, float]:

@@ -78,7 +78,7 @@ class Plant:
         p_em2_w: float = 0.0,
     ) -> PlantStep:
         """Advance one step under the command (None = no command arrived)."""
-        m = self.model
+        m, rules, engine = self.model, self.rules, self.engine
         reason = ""
         fallback = False
         clamped = False
@@ -87,22 +87,22 @@ class Plant:
         asked: Actuators | None = None
         if engine_on is None or p_em_w is None:
             reason, fallback = "no command", True
-        elif not all(math.isfinite(x) for x in (p_em_w, p_em1_w, p_em2_w)):
+        elif not (math.isfinite(p_em_w) and math.isfinite(p_em1_w) and math.isfinite(p_em2_w)):
             reason, fallback = "non-finite MG power", True
         else:
             act = asked = Actuators(p_em_w, p_em1_w, p_em2_w)
-            if not self.rules.allowed(self.engine, engine_on):
-                applied = m.apply(d, self.e_s_j, self.engine.on, act)
+            if not rules.allowed(engine, engine_on):
+                applied = m.apply(d, self.e_s_j, engine.on, act)
                 if applied is not None:
-                    held, engine_on = True, self.engine.on
-                    reason = _held_reason(self.engine.on)
+                    held, engine_on = True, engine.on
+                    reason = _held_reason(engine.on)
                 else:
                     broke = True
                     reason = "minimum time broken: the held engine state cannot serve the step"
             if applied is None:
                 applied = m.apply(d, self.e_s_j, engine_on, act)
             if applied is None:  # no command in its state serves the step: start the engine
-                broke = broke or not self.rules.allowed(self.engine, True)
+                broke = broke or not rules.allowed(engine, True)
                 applied = self._engine_on_nearest(d, asked, engine_on)
                 engine_on = True
             if applied is None:
@@ -111,7 +111,7 @@ class Plant:
             act, clamped = m.safe_actuators(d, self.e_s_j)
             engine_on = True
             flow = m.flow_of(d, True, act)
-            if not self.rules.allowed(self.engine, True):  # a stopped engine inside min_off_s
+            if not rules.allowed(engine, True):  # a stopped engine inside min_off_s
                 off = m.apply(d, self.e_s_j, False, Actuators(0.0))
                 if off is not None:
                     flow, clamped, _ = off
@@ -122,29 +122,27 @@ class Plant:
         else:
             flow, clamped, clamp_reason = applied
             reason = reason or clamp_reason
-        start_fuel_g = self.rules.start_fuel_of(self.engine, bool(engine_on))
-        if not self.engine.on and engine_on:
+        on = bool(engine_on)
+        start_fuel_g = rules.start_fuel_of(engine, on)
+        if not engine.on and on:
             self.engine_starts += 1
         self.held_steps += held
         self.broken_steps += broke
-        self.engine = self.rules.advance(self.engine, bool(engine_on), d.dt_s)
-        self.e_s_j += flow.p_s_w * d.dt_s  # eq. (25)
-        self.fuel_total_g += flow.fuel_rate_gps * d.dt_s
+        dt = d.dt_s
+        self.engine = rules.advance(engine, on, dt)
+        self.e_s_j += flow.p_s_w * dt  # eq. (25)
+        self.fuel_total_g += flow.fuel_rate_gps * dt
         if start_fuel_g:
             self.fuel_total_g += start_fuel_g
-        self.distance_m += d.speed_mps * d.dt_s
-        self.t_s = d.t_s + d.dt_s
-        mode = (
-            Mode.FALLBACK
-            if fallback
-            else classify(bool(engine_on), d.p_d_w, flow.p_s_w, flow.fuel_rate_gps)
-        )
+        self.distance_m += d.speed_mps * dt
+        self.t_s = d.t_s + dt
+        mode = Mode.FALLBACK if fallback else classify(on, d.p_d_w, flow.p_s_w, flow.fuel_rate_gps)
         return PlantStep(
             d.step,
             self.t_s,
             flow,
             self.e_s_j,
-            self.soe,
+            m.battery.soe(self.e_s_j),
             self.fuel_total_g,
             self.distance_m,
             mode,

@@ -7,17 +7,21 @@ battery through the BMS sensor (sim/sensor.py) as em_node reads StorageState.
 
 from __future__ import annotations
 
+from operator import attrgetter
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
-from hev_em.model.demand import DemandSeries
+from hev_em.model.demand import Demand, DemandSeries
 from hev_em.model.topology import Topology
-from hev_em.sim.plant import Plant
+from hev_em.sim.plant import Plant, PlantStep
 from hev_em.sim.run import COLUMNS, Run, speed_deficit_mps
 from hev_em.sim.sensor import SoeSensor
 from hev_em.strategy.controller import Strategy
 from hev_em.strategy.soe_reading import controller_e_s_j
+
+FloatArray = npt.NDArray[np.float64]
 
 
 def simulate(
@@ -38,52 +42,18 @@ def simulate(
     sensor = sensor or SoeSensor()
     e_cap = model.battery.e_cap_j
     e_cap_ctrl = e_cap if controller_e_cap_j is None else controller_e_cap_j
-    rows = []
-    short = []
-    moved = []
-    held = []
-    for d in demand.steps():
-        e_s_rx = sensor.read_e_s_j(d.step, plant.e_s_j, e_cap)
-        e_s = controller_e_s_j(e_s_rx, model.battery.soe(e_s_rx), e_cap, e_cap_ctrl)
-        cmd = strategy.step(d, e_s, plant.engine)
-        s = plant.step(d, cmd.engine_on, cmd.p_em_w, cmd.p_em1_w, cmd.p_em2_w)
-        f = s.flow
-        short.append(s.shortfall_w)
-        moved.append(s.moved_w)
-        held.append(s.engine_held)
-        rows.append(
-            (
-                d.step,
-                s.t_s,
-                d.speed_mps,
-                d.accel_mps2,
-                d.gear,
-                d.p_d_w,
-                f.p_em_w,
-                f.p_m_w,
-                f.p_e_w,
-                f.p_b_w,
-                f.p_s_w,
-                f.p_brake_w,
-                f.p_slip_w,
-                f.omega_ice_radps,
-                s.soe,
-                s.e_s_j,
-                f.engine_on,
-                int(s.mode),
-                f.fuel_rate_gps,
-                s.fuel_total_g,
-                cmd.lambda_gpj,
-                s.clamped,
-                s.fallback,
-            )
-        )
-    table = np.array(rows, dtype=np.float64).reshape(-1, len(COLUMNS))
-    signals = {c: table[:, i].copy() for i, c in enumerate(COLUMNS)}
+    soe_of, read, decide, apply = model.battery.soe, sensor.read_e_s_j, strategy.step, plant.step
+    demands = demand.steps()
+    steps: list[PlantStep] = []
+    lambdas: list[float] = []
+    for d in demands:
+        e_s_rx = read(d.step, plant.e_s_j, e_cap)
+        e_s = controller_e_s_j(e_s_rx, soe_of(e_s_rx), e_cap, e_cap_ctrl)
+        cmd = decide(d, e_s, plant.engine)
+        steps.append(apply(d, cmd.engine_on, cmd.p_em_w, cmd.p_em1_w, cmd.p_em2_w))
+        lambdas.append(cmd.lambda_gpj)
+    signals = _signals(demands, steps, lambdas)
     v = model.vehicle
-    signals["p_short_w"] = np.array(short, dtype=np.float64)
-    signals["p_moved_w"] = np.array(moved, dtype=np.float64)
-    signals["engine_held"] = np.array(held, dtype=np.float64)
     signals["v_short_mps"] = speed_deficit_mps(
         signals["p_short_w"],
         signals["v_mps"],
@@ -100,3 +70,36 @@ def simulate(
         signals,
         {"engine_min_time_breaks": plant.broken_steps, **(extra or {})},
     )
+
+
+#: Where each column of COLUMNS comes from: the step's Demand, its PlantStep or its PowerFlow.
+_FROM_DEMAND = {
+    "step": "step", "v_mps": "speed_mps", "a_mps2": "accel_mps2", "gear": "gear", "p_d_w": "p_d_w"
+}  # fmt: skip
+_FROM_STEP = ("t_s", "soe", "e_s_j", "mode", "fuel_total_g", "clamped", "fallback")
+
+
+def _signals(
+    demands: list[Demand], steps: list[PlantStep], lambdas: list[float]
+) -> dict[str, FloatArray]:
+    """The run's columns, built column by column (float64; flags and enums as numbers)."""
+    n = len(steps)
+    flows = list(map(attrgetter("flow"), steps))
+
+    def column(objs: list[Any], name: str) -> FloatArray:
+        return np.fromiter(map(attrgetter(name), objs), dtype=np.float64, count=n)
+
+    out: dict[str, FloatArray] = {}
+    for name in COLUMNS:
+        if name in _FROM_DEMAND:
+            out[name] = column(demands, _FROM_DEMAND[name])
+        elif name in _FROM_STEP:
+            out[name] = column(steps, name)
+        elif name == "lambda_gpj":
+            out[name] = np.array(lambdas, dtype=np.float64).reshape(n)
+        else:  # the PowerFlow's field of that name
+            out[name] = column(flows, name)
+    out["p_short_w"] = column(steps, "shortfall_w")
+    out["p_moved_w"] = column(steps, "moved_w")
+    out["engine_held"] = column(steps, "engine_held")
+    return out

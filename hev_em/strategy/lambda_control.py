@@ -55,10 +55,10 @@ class PiLambda:
         """lambda_k for the current SOE; advances the integrator by one step."""
         e = self.soe_ref - self.kinetic_soe_per_v2 * speed_mps * speed_mps - soe
         raw = self.lambda0_gpj + self.k_p_gpj * e + self.k_i_gpjs * self.integral_s
-        lam = min(max(raw, self.lambda_min_gpj), self.lambda_max_gpj)
-        winding_up = (raw > self.lambda_max_gpj and e > 0.0) or (
-            raw < self.lambda_min_gpj and e < 0.0
-        )
+        lo, hi = self.lambda_min_gpj, self.lambda_max_gpj
+        lam = lo if lo > raw else raw  # min(max(raw, lo), hi), as the builtins pick
+        lam = hi if hi < lam else lam
+        winding_up = (raw > hi and e > 0.0) or (raw < lo and e < 0.0)
         if not winding_up:
             self.integral_s += e * dt_s
         return lam
