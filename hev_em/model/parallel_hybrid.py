@@ -69,6 +69,8 @@ class ParallelHybrid:
         self._tick: ParallelEngineOn | None = None  # the last tick's, see engine_on_context
         #: (eta_minus, eta_plus, eta_mm, eta_gm) of (24) and (7), for ParallelEngineOn.fuel_gps.
         self.etas = (self.battery.eta_minus, self.battery.eta_plus, self.mg.eta_mm, self.mg.eta_gm)
+        self._p_l_w = 0.0  # the P_L of _p_s_at_load, kept: P_L seldom changes
+        self._p_s_at_load_w = (0.0, 0.0, 0.0)
 
     # -- the drive train ---------------------------------------------------------
     def split_power_w(self, d: Demand, engine_on: bool) -> float:
@@ -96,7 +98,8 @@ class ParallelHybrid:
         """P1, engine on: P_m = P_split + P_em (14). The engine cannot exceed full load; it
         may be motored down to its drag P_m1, and while braking the MG may not motor."""
         p_split = self.split_power_w(d, True)
-        lo = min(line.p_m1_w - p_split, 0.0)
+        lo = line.p_m1_w - p_split
+        lo = 0.0 if 0.0 < lo else lo  # min(lo, 0)
         return Coupling(p_split, 1.0, lo, line.p_max_w - p_split, self.slip_power_w(d, True))
 
     def drag_off_w(self, d: Demand) -> float:
@@ -119,6 +122,15 @@ class ParallelHybrid:
         """Inverse chain (55), (58), (57)."""
         return self.battery.internal_from_terminal(self.mg.elec_from_mech(p_em_w) - p_l_w)
 
+    def p_s_at_load_w(self, p_l_w: float) -> tuple[float, float, float]:
+        """P_s at the MG's bounds (39) and at P_e = 0 (the MG kink (7)) for the load P_L."""
+        if p_l_w != self._p_l_w or p_l_w == 0.0:  # 0: recompute, keeping the sign of a zero
+            lo = self.p_s_from_p_em(self.mg.p_em_min_w, p_l_w)
+            hi = self.p_s_from_p_em(self.mg.p_em_max_w, p_l_w)
+            self._p_l_w = p_l_w
+            self._p_s_at_load_w = (lo, hi, self.battery.internal_from_terminal(-p_l_w))
+        return self._p_s_at_load_w
+
     def tick(self, d: Demand) -> ParallelEngineOn:
         """What this demand fixes for the tick (engine line, coupling, MG bounds in P_s, the
         engine-off interval), built once: the law, the plant and shortfall_w of one tick
@@ -135,7 +147,8 @@ class ParallelHybrid:
 
     def p_em_limits_engine_on(self, c: Coupling) -> tuple[float, float]:
         """P_em bounds with the engine running: MG (39) and the layout's, ICE (38)."""
-        return max(self.mg.p_em_min_w, c.p_em_lo_w), min(self.mg.p_em_max_w, c.p_em_hi_w)
+        lo, hi = self.mg.p_em_min_w, self.mg.p_em_max_w
+        return (c.p_em_lo_w if c.p_em_lo_w > lo else lo), (c.p_em_hi_w if c.p_em_hi_w < hi else hi)
 
     def p_em_interval_engine_off(self, d: Demand) -> tuple[float, float]:
         """P_em the MG must take with the engine off: -P_d when driving, a
@@ -244,7 +257,7 @@ class ParallelEngineOn:
 
     __slots__ = (
         "_m", "demand", "line", "coupling", "p_m1_w", "drag_w", "on_p_em_w", "off_p_em_w",
-        "_s_mg_w", "_s_on_w", "_e_s_j", "_bat_w",
+        "_s_mg_w", "_s_pe0_w", "_s_on_w", "_e_s_j", "_bat_w",
     )  # fmt: skip
 
     def __init__(self, model: ParallelHybrid, d: Demand) -> None:
@@ -256,7 +269,8 @@ class ParallelEngineOn:
         self.on_p_em_w = model.p_em_limits_engine_on(self.coupling)  # (38), (39)
         self.off_p_em_w = model.p_em_interval_engine_off(d)  # (56)
         p_s_of, p_l = model.p_s_from_p_em, d.p_l_w
-        self._s_mg_w = (p_s_of(model.mg.p_em_min_w, p_l), p_s_of(model.mg.p_em_max_w, p_l))
+        s_lo, s_hi, self._s_pe0_w = model.p_s_at_load_w(p_l)
+        self._s_mg_w = (s_lo, s_hi)
         self._s_on_w = (p_s_of(self.on_p_em_w[0], p_l), p_s_of(self.on_p_em_w[1], p_l))
         self._e_s_j: float | None = None  # battery_limits_w of the last E_s asked
         self._bat_w = (0.0, 0.0)
@@ -289,7 +303,7 @@ class ParallelEngineOn:
         m, d, line, c = self._m, self.demand, self.line, self.coupling
         fixed = (
             0.0,  # battery, eq. (24)
-            m.battery.internal_from_terminal(-d.p_l_w),  # P_e = 0, eq. (7)
+            self._s_pe0_w,  # P_e = 0, eq. (7)
         )
         em_m1, em_m2 = c.p_em_at_w(self.p_m1_w), c.p_em_at_w(line.p_m2_w)
         if em_m1 is None or em_m2 is None:  # P_m does not depend on P_em: no engine kinks

@@ -87,6 +87,7 @@ class SeriesHybrid:
         self._fit_p = [float(x) for x in self.fit.p_m_w]
         self._fit_f = [float(x) for x in self.fit.fuel_gps]
         self._fit_s = [float(x) for x in self.fit.slopes_gpj]
+        self._fit_last = len(self._fit_s) - 1
         #: Engine-on fuel at P_m = 0 (idle on the e-line).
         self.idle_fuel_gps = self._fit_f[0]
         #: Generator electric power at each fit breakpoint inside the generator range.
@@ -99,6 +100,11 @@ class SeriesHybrid:
         self._eline_p = [float(x) for x in self.eline.p_m_w]
         self._eline_w = [float(x) for x in self.eline.omega_radps]
         self._tick: SeriesEngineOn | None = None  # the last tick's, see tick()
+        #: (eta_minus, eta_plus) of the battery (24), (eta_mm, eta_gm) of the generator (7).
+        self.etas = (
+            self.battery.eta_minus, self.battery.eta_plus, self.generator.eta_mm,
+            self.generator.eta_gm,
+        )  # fmt: skip
 
     # -- components --------------------------------------------------------------------
     def fuel_rate_gps(self, p_m_w: float) -> float:
@@ -107,8 +113,7 @@ class SeriesHybrid:
         p = 0.0 if 0.0 > p_m_w else p_m_w  # min(max(P_m, 0), top), as the builtins pick
         p = top if top < p else p
         i = bisect_right(fit_p, p) - 1
-        last = len(self._fit_s) - 1
-        i = last if last < i else i
+        i = self._fit_last if self._fit_last < i else i  # min(i, last segment)
         return self._fit_f[i] + self._fit_s[i] * (p - fit_p[i])
 
     def speed_at(self, p_m_w: float) -> float:
@@ -323,17 +328,24 @@ class SeriesEngineOn:
         if self._kinks_w is None:
             m, p_l = self._m, self.demand.p_l_w
             e_hi = self.traction[1]
+            p_s_of_p_b = m.battery.internal_from_terminal  # p_s_from_q(Q, P_L), Q - P_L = P_b
             self._kinks_w = (
                 0.0,  # battery, eq. (24)
                 m.p_s_from_q(e_hi, p_l),  # generator starts: P_g = 0
-                *(m.p_s_from_q(e_hi + p_g, p_l) for p_g in m.kink_p_g_w),  # e-line fit
+                *[p_s_of_p_b(e_hi + p_g - p_l) for p_g in m.kink_p_g_w],  # e-line fit
             )
         return self._kinks_w
 
     def fuel_gps(self, p_s_w: float) -> float:
+        # The law's most frequent call: q_from_p_s and the generator's mech_from_elec
+        # written out, the same operations in the same order, (24), (27), (9), (7).
         m = self._m
-        p_g = m.q_from_p_s(p_s_w, self.demand.p_l_w) - self.traction[1]
-        return m.fuel_rate_gps(m.generator.mech_from_elec(p_g if p_g > 0.0 else 0.0))
+        eta_minus, eta_plus, eta_mm, eta_gm = m.etas
+        a, b = eta_minus * p_s_w, p_s_w / eta_plus
+        p_g = (b if b > a else a) + self.demand.p_l_w - self.traction[1]
+        p_g = p_g if p_g > 0.0 else 0.0  # max(0, P_g)
+        a, b = eta_mm * p_g, p_g / eta_gm
+        return m.fuel_rate_gps(b if b > a else a)
 
     def zero_fuel_limit_w(self) -> float:
         m = self._m
