@@ -38,6 +38,9 @@ CARS = {
     "Prius (S/P-HEV)": "prius_2016_fastsim.yaml",
 }
 LAW_CARS = ("P-HEV", "S-HEV", "S/P-HEV")
+#: Cars whose offline run takes seconds (the power split's per-tick envelope): a third of the
+#: repeats (at least one).
+SLOW_CARS = ("S/P-HEV", "Prius (S/P-HEV)")
 CYCLES = ("udds", "hwfet")
 ROUNDS = 2  # --against: the two trees alternate this many times, samples pooled
 
@@ -83,11 +86,12 @@ def measure(repeats: int) -> dict[str, dict[str, list[float]]]:
         vehicle = load_vehicle(ROOT / "config" / file)
         model = make_topology(vehicle)
         res: dict[str, list[float]] = {}
+        runs = max(1, repeats // 3) if car in SLOW_CARS else repeats
         for cyc in CYCLES:
             demand = demand_series(vehicle, load_cycle(cyc))
             simulate(model, demand, EcmsStrategy(model, pi_lambda_from_config(model)))  # warm-up
             walls = []
-            for _ in range(repeats):
+            for _ in range(runs):
                 t0 = time.perf_counter()
                 simulate(model, demand, EcmsStrategy(model, pi_lambda_from_config(model)))
                 walls.append(time.perf_counter() - t0)
@@ -112,15 +116,17 @@ def measure(repeats: int) -> dict[str, dict[str, list[float]]]:
 
 
 def child_env() -> dict[str, str]:
-    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")}
-    return env
+    """This environment without the OpenBLAS variables (benchmarks only, not tests or CI)."""
+    drop = ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")
+    return {k: v for k, v in os.environ.items() if k not in drop}
 
 
 def measure_tree(tree: Path, repeats: int) -> dict[str, dict[str, list[float]]]:
     """measure() in a fresh interpreter that imports hev_em from `tree`."""
     code = (
-        f"import sys, json; sys.path.insert(0, {str(tree)!r}); sys.path.insert(1, "
-        f"{str(ROOT / 'bench')!r}); import bench_law; print(json.dumps(bench_law.measure({repeats})))"
+        f"import sys, json; sys.path.insert(0, {str(tree)!r}); "
+        f"sys.path.insert(1, {str(ROOT / 'bench')!r}); import bench_law; "
+        f"print(json.dumps(bench_law.measure({repeats})))"
     )
     proc = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, env=child_env(), check=False
@@ -220,8 +226,9 @@ def report(now: dict, ref: dict | None, ref_name: str, fs: dict | None, repeats:
         lines.append(row + " |")
     lines += [
         "",
-        f"Median of {repeats * (ROUNDS if ref else 1)} runs after a warm-up (the first run on "
-        "a DemandSeries also builds its Demand records).",
+        f"Median of {repeats * (ROUNDS if ref else 1)} runs after a warm-up "
+        f"({max(1, repeats // 3) * (ROUNDS if ref else 1)} for {', '.join(SLOW_CARS)}; the "
+        "first run on a DemandSeries also builds its Demand records).",
         "",
         "## FASTSim 3.1 on its 2016 Prius, same traces, same run",
         "",

@@ -99,7 +99,7 @@ class ParallelHybrid:
         may be motored down to its drag P_m1, and while braking the MG may not motor."""
         p_split = self.split_power_w(d, True)
         lo = line.p_m1_w - p_split
-        lo = 0.0 if 0.0 < lo else lo  # min(lo, 0)
+        lo = 0.0 if lo > 0.0 else lo  # min(lo, 0)
         return Coupling(p_split, 1.0, lo, line.p_max_w - p_split, self.slip_power_w(d, True))
 
     def drag_off_w(self, d: Demand) -> float:

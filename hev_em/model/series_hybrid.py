@@ -110,7 +110,7 @@ class SeriesHybrid:
     def fuel_rate_gps(self, p_m_w: float) -> float:
         """Engine-on fuel (4) at P_m on the convex e-line fit; P_m < 0 is not reachable."""
         fit_p, top = self._fit_p, self._fit_p[-1]
-        p = 0.0 if 0.0 > p_m_w else p_m_w  # min(max(P_m, 0), top), as the builtins pick
+        p = 0.0 if p_m_w < 0.0 else p_m_w  # min(max(P_m, 0), top), as the builtins pick
         p = top if top < p else p
         i = bisect_right(fit_p, p) - 1
         i = self._fit_last if self._fit_last < i else i  # min(i, last segment)
@@ -187,7 +187,7 @@ class SeriesHybrid:
         p_s = self.battery.internal_from_terminal(p_b)
         if engine_on:
             p_m, fuel = p_gm_w, self.fuel_rate_gps(p_gm_w)
-            omega = self.speed_at(0.0 if 0.0 > p_gm_w else p_gm_w)  # max(P_gm, 0)
+            omega = self.speed_at(0.0 if p_gm_w < 0.0 else p_gm_w)  # max(P_gm, 0)
         else:
             p_m, fuel, omega = 0.0, 0.0, 0.0
         p_em = p_gm_w + p_em2_w
@@ -205,7 +205,7 @@ class SeriesHybrid:
         if not engine_on:
             return 0.0, p_e2
         p_g = q - p_e2
-        p_g = 0.0 if 0.0 > p_g else p_g  # min(max(Q - P_e2, 0), P_g,max), as the builtins pick
+        p_g = 0.0 if p_g < 0.0 else p_g  # min(max(Q - P_e2, 0), P_g,max), as the builtins pick
         return (self.p_g_max_w if self.p_g_max_w < p_g else p_g), p_e2
 
     # -- the Topology protocol (hev_em.model.topology) ----------------------------------
@@ -220,7 +220,10 @@ class SeriesHybrid:
         p_g, p_e2 = self._split(d, engine_on, p_s_w)
         p_gm = self.generator.mech_from_elec(p_g)
         # Driving: exactly -P_d (or the motor's limit); braking: the regenerated share.
-        p_em2 = self.tick(d).traction_mech_w[0] if d.p_d_w >= 0.0 else self.motor.mech_from_elec(p_e2)
+        if d.p_d_w >= 0.0:
+            p_em2 = self.tick(d).traction_mech_w[0]
+        else:
+            p_em2 = self.motor.mech_from_elec(p_e2)
         return Actuators(p_gm + p_em2, p_gm, p_em2)
 
     def apply(
@@ -328,12 +331,13 @@ class SeriesEngineOn:
         if self._kinks_w is None:
             m, p_l = self._m, self.demand.p_l_w
             e_hi = self.traction[1]
-            p_s_of_p_b = m.battery.internal_from_terminal  # p_s_from_q(Q, P_L), Q - P_L = P_b
-            self._kinks_w = (
-                0.0,  # battery, eq. (24)
-                m.p_s_from_q(e_hi, p_l),  # generator starts: P_g = 0
-                *[p_s_of_p_b(e_hi + p_g - p_l) for p_g in m.kink_p_g_w],  # e-line fit
-            )
+            eta_minus, eta_plus = m.etas[0], m.etas[1]
+            kinks = [0.0, m.p_s_from_q(e_hi, p_l)]  # battery (24); generator starts, P_g = 0
+            for p_g in m.kink_p_g_w:  # e-line fit: p_s_from_q(e_hi + P_g, P_L) written out
+                p_b = e_hi + p_g - p_l
+                a, b = p_b / eta_minus, eta_plus * p_b
+                kinks.append(b if b < a else a)  # (24) inverted, min(a, b)
+            self._kinks_w = tuple(kinks)
         return self._kinks_w
 
     def fuel_gps(self, p_s_w: float) -> float:

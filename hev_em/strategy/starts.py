@@ -58,10 +58,11 @@ class StartAwareLaw:
         else:
             pen = self.penalty_gps(engine)
             off_cost = -lam * off  # (59)
-            if engine.on:  # (E5): stop only if off is cheaper by the stop's share
-                choose_on = not off_cost + pen < on[0]
-            else:  # (E4)
-                choose_on = on[0] + pen < off_cost
+            # (E5): a running engine stops only if off is cheaper by the stop's share; (E4)
+            on_cost = on[0]
+            choose_on = not off_cost + pen < on_cost if engine.on else on_cost + pen < off_cost
         if choose_on or off is None:
-            return safe_decision(law.plant, d, e_s_j) if on is None else law.engine_on_decision(d, on)
+            if on is None:
+                return safe_decision(law.plant, d, e_s_j)
+            return law.engine_on_decision(d, on)
         return law.engine_off_decision(d, off, lam)
