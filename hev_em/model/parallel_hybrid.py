@@ -189,9 +189,7 @@ class ParallelHybrid:
     ) -> tuple[float, float] | None:
         """The interval of feasible P_em for (d, E_s, S), or None if empty."""
         tick = self.tick(d)
-        lo_s, hi_s = tick.battery_limits_w(e_s_j)
-        lo = self.p_em_from_p_s(lo_s, d.p_l_w)
-        hi = self.p_em_from_p_s(hi_s, d.p_l_w)
+        lo, hi = tick.battery_p_em_w(e_s_j)
         e_lo, e_hi = tick.on_p_em_w if engine_on else tick.off_p_em_w
         lo = e_lo if e_lo > lo else lo  # max(lo, e_lo)
         hi = e_hi if e_hi < hi else hi  # min(hi, e_hi)
@@ -257,7 +255,7 @@ class ParallelEngineOn:
 
     __slots__ = (
         "_m", "demand", "line", "coupling", "p_m1_w", "drag_w", "on_p_em_w", "off_p_em_w",
-        "_s_mg_w", "_s_pe0_w", "_s_on_w", "_e_s_j", "_bat_w",
+        "_s_mg_w", "_s_pe0_w", "_s_on_w", "_e_s_j", "_bat_w", "_bat_em_w",
     )  # fmt: skip
 
     def __init__(self, model: ParallelHybrid, d: Demand) -> None:
@@ -274,6 +272,7 @@ class ParallelEngineOn:
         self._s_on_w = (p_s_of(self.on_p_em_w[0], p_l), p_s_of(self.on_p_em_w[1], p_l))
         self._e_s_j: float | None = None  # battery_limits_w of the last E_s asked
         self._bat_w = (0.0, 0.0)
+        self._bat_em_w: tuple[float, float] | None = None  # the same as P_em, once asked
 
     def battery_limits_w(self, e_s_j: float) -> tuple[float, float]:
         """P_s bounds from the battery (40), the MG (39) and the SOE window at E_s."""
@@ -282,7 +281,17 @@ class ParallelEngineOn:
             m_lo, m_hi = self._s_mg_w
             self._e_s_j = e_s_j
             self._bat_w = (m_lo if m_lo > lo else lo), (m_hi if m_hi < hi else hi)
+            self._bat_em_w = None
         return self._bat_w
+
+    def battery_p_em_w(self, e_s_j: float) -> tuple[float, float]:
+        """battery_limits_w as P_em, (24), (28), (7): the law's engine-off interval and the
+        plant's bounds check of one tick both ask."""
+        lo, hi = self.battery_limits_w(e_s_j)
+        if self._bat_em_w is None:
+            p_em_of, p_l = self._m.p_em_from_p_s, self.demand.p_l_w
+            self._bat_em_w = (p_em_of(lo, p_l), p_em_of(hi, p_l))
+        return self._bat_em_w
 
     def p_m_w(self, p_em_w: float) -> float:
         """P_m of (14) at P_em, floored at the drag P_m1 (fuel cut-off, (33))."""
