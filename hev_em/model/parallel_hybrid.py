@@ -69,8 +69,8 @@ class ParallelHybrid:
         self._tick: ParallelEngineOn | None = None  # the last tick's, see engine_on_context
         #: (eta_minus, eta_plus, eta_mm, eta_gm) of (24) and (7), for ParallelEngineOn.fuel_gps.
         self.etas = (self.battery.eta_minus, self.battery.eta_plus, self.mg.eta_mm, self.mg.eta_gm)
-        self._p_l_w = 0.0  # the P_L of _p_s_at_load, kept: P_L seldom changes
-        self._p_s_at_load_w = (0.0, 0.0, 0.0)
+        #: (P_L, p_s_at_load_w(P_L)) of the last P_L asked (one attribute: one assignment).
+        self._at_load: tuple[float, tuple[float, float, float]] | None = None
 
     # -- the drive train ---------------------------------------------------------
     def split_power_w(self, d: Demand, engine_on: bool) -> float:
@@ -124,12 +124,14 @@ class ParallelHybrid:
 
     def p_s_at_load_w(self, p_l_w: float) -> tuple[float, float, float]:
         """P_s at the MG's bounds (39) and at P_e = 0 (the MG kink (7)) for the load P_L."""
-        if p_l_w != self._p_l_w or p_l_w == 0.0:  # 0: recompute, keeping the sign of a zero
-            lo = self.p_s_from_p_em(self.mg.p_em_min_w, p_l_w)
-            hi = self.p_s_from_p_em(self.mg.p_em_max_w, p_l_w)
-            self._p_l_w = p_l_w
-            self._p_s_at_load_w = (lo, hi, self.battery.internal_from_terminal(-p_l_w))
-        return self._p_s_at_load_w
+        kept = self._at_load
+        if kept is not None and kept[0] == p_l_w and p_l_w != 0.0:  # 0: keep a zero's sign
+            return kept[1]
+        lo = self.p_s_from_p_em(self.mg.p_em_min_w, p_l_w)
+        hi = self.p_s_from_p_em(self.mg.p_em_max_w, p_l_w)
+        out = (lo, hi, self.battery.internal_from_terminal(-p_l_w))
+        self._at_load = (p_l_w, out)
+        return out
 
     def tick(self, d: Demand) -> ParallelEngineOn:
         """What this demand fixes for the tick (engine line, coupling, MG bounds in P_s, the
@@ -255,7 +257,7 @@ class ParallelEngineOn:
 
     __slots__ = (
         "_m", "demand", "line", "coupling", "p_m1_w", "drag_w", "on_p_em_w", "off_p_em_w",
-        "_s_mg_w", "_s_pe0_w", "_s_on_w", "_e_s_j", "_bat_w", "_bat_em_w",
+        "_s_mg_w", "_s_pe0_w", "_s_on_w", "_bat",
     )  # fmt: skip
 
     def __init__(self, model: ParallelHybrid, d: Demand) -> None:
@@ -270,28 +272,31 @@ class ParallelEngineOn:
         s_lo, s_hi, self._s_pe0_w = model.p_s_at_load_w(p_l)
         self._s_mg_w = (s_lo, s_hi)
         self._s_on_w = (p_s_of(self.on_p_em_w[0], p_l), p_s_of(self.on_p_em_w[1], p_l))
-        self._e_s_j: float | None = None  # battery_limits_w of the last E_s asked
-        self._bat_w = (0.0, 0.0)
-        self._bat_em_w: tuple[float, float] | None = None  # the same as P_em, once asked
+        #: (E_s, battery_limits_w(E_s), the same as P_em once asked) of the last E_s asked.
+        self._bat: tuple[float, tuple[float, float], tuple[float, float] | None] | None = None
 
     def battery_limits_w(self, e_s_j: float) -> tuple[float, float]:
         """P_s bounds from the battery (40), the MG (39) and the SOE window at E_s."""
-        if e_s_j != self._e_s_j:  # the law and the plant ask at the same E_s
-            lo, hi = self._m.battery.p_s_limits_w(e_s_j, self.demand.dt_s)
-            m_lo, m_hi = self._s_mg_w
-            self._e_s_j = e_s_j
-            self._bat_w = (m_lo if m_lo > lo else lo), (m_hi if m_hi < hi else hi)
-            self._bat_em_w = None
-        return self._bat_w
+        kept = self._bat
+        if kept is not None and kept[0] == e_s_j:  # the law and the plant ask at the same E_s
+            return kept[1]
+        lo, hi = self._m.battery.p_s_limits_w(e_s_j, self.demand.dt_s)
+        m_lo, m_hi = self._s_mg_w
+        out = (m_lo if m_lo > lo else lo), (m_hi if m_hi < hi else hi)
+        self._bat = (e_s_j, out, None)
+        return out
 
     def battery_p_em_w(self, e_s_j: float) -> tuple[float, float]:
         """battery_limits_w as P_em, (24), (28), (7): the law's engine-off interval and the
         plant's bounds check of one tick both ask."""
         lo, hi = self.battery_limits_w(e_s_j)
-        if self._bat_em_w is None:
-            p_em_of, p_l = self._m.p_em_from_p_s, self.demand.p_l_w
-            self._bat_em_w = (p_em_of(lo, p_l), p_em_of(hi, p_l))
-        return self._bat_em_w
+        kept = self._bat
+        if kept is not None and kept[0] == e_s_j and kept[2] is not None:
+            return kept[2]
+        p_em_of, p_l = self._m.p_em_from_p_s, self.demand.p_l_w
+        out = (p_em_of(lo, p_l), p_em_of(hi, p_l))
+        self._bat = (e_s_j, (lo, hi), out)
+        return out
 
     def p_m_w(self, p_em_w: float) -> float:
         """P_m of (14) at P_em, floored at the drag P_m1 (fuel cut-off, (33))."""

@@ -297,8 +297,7 @@ class SeriesEngineOn:
     the e-line fit (4) of it. What the Demand alone fixes is computed once, here."""
 
     __slots__ = (
-        "_m", "demand", "traction", "traction_mech_w", "_on_w", "off_p_s_w", "_kinks_w",
-        "_e_s_j", "_bat_w",
+        "_m", "demand", "traction", "traction_mech_w", "_on_w", "off_p_s_w", "_kinks_w", "_bat",
     )  # fmt: skip
 
     def __init__(self, model: SeriesHybrid, d: Demand) -> None:
@@ -312,16 +311,18 @@ class SeriesEngineOn:
         self._on_w = (lo, hi)
         self.off_p_s_w = (lo, lo if e_hi == e_lo else model.p_s_from_q(e_hi, p_l))  # engine off
         self._kinks_w: tuple[float, ...] | None = None
-        self._e_s_j: float | None = None  # battery_w of the last E_s asked
-        self._bat_w = (0.0, 0.0)
+        #: (E_s, battery_w(E_s)) of the last E_s asked (one attribute: one assignment).
+        self._bat: tuple[float, tuple[float, float]] | None = None
 
     def battery_w(self, e_s_j: float) -> tuple[float, float]:
         """The battery's P_s bounds (40) and the SOE window at E_s (the law and the plant ask
         at the same E_s)."""
-        if e_s_j != self._e_s_j:
-            self._e_s_j = e_s_j
-            self._bat_w = self._m.battery.p_s_limits_w(e_s_j, self.demand.dt_s)
-        return self._bat_w
+        kept = self._bat
+        if kept is not None and kept[0] == e_s_j:
+            return kept[1]
+        out = self._m.battery.p_s_limits_w(e_s_j, self.demand.dt_s)
+        self._bat = (e_s_j, out)
+        return out
 
     def limits_w(self, e_s_j: float) -> tuple[float, float] | None:
         lo, hi = self._on_w
