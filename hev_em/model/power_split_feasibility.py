@@ -104,7 +104,7 @@ class SplitFeasibility:
         t_max = float(self.engine.torque_max_nm(omega_c))
         if not -TORQUE_TOL_NM <= tau_c <= t_max + TORQUE_TOL_NM:
             return f"engine torque {tau_c:.3f} N m outside [0, {t_max:.3f}]"
-        if tau_c == 0.0 and abs(act.p_em1_w) > BOUND_TOL_W + self._zero_ring_em1_w(d, omega_c):
+        if tau_c == 0.0 and abs(act.p_em1_w) > BOUND_TOL_W + self.zero_ring_em1_w(d, omega_c):
             return f"P_em1 {act.p_em1_w:.1f} W with no torque on the set (P_r = 0)"
         for name, mg, p in (("MG1", self.mg1, act.p_em1_w), ("MG2", self.mg2, act.p_em2_w)):
             if not mg.p_em_min_w - BOUND_TOL_W <= p <= mg.p_em_max_w + BOUND_TOL_W:
@@ -115,7 +115,7 @@ class SplitFeasibility:
             return f"P_b {p_b:.1f} W outside [{p_b_lo:.1f}, {p_b_hi:.1f}]"
         return ""
 
-    def _zero_ring_em1_w(self, d: Demand, omega_c: float) -> float:
+    def zero_ring_em1_w(self, d: Demand, omega_c: float) -> float:
         """The MG1 power a ring power within ZERO_RING_W implies (|P_r| omega_s / (Z omega_r),
         from (17), (22)-(23)): what rounds to 'no torque' must not count as MG1 power."""
         w_r, z = d.omega_d_radps, self.kin.z

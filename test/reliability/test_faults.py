@@ -138,8 +138,10 @@ def test_em_node_killed_and_restarted_mid_run(
     # The commands are in the log too, but for the restarted em_node's first ones: the
     # logger records a new writer only once it has discovered it, and transient-local
     # brings back just the last 100 (lockstep runs some 500 steps/s).
+    # The killed em_node's last command may reach the plant and not the logger: SIGKILL
+    # ends the writer before DDS resends a sample one reader missed. All before it are in.
     logged = {m.msg.step for m in reader.messages([topics.resolved(topics.EM_COMMAND)])}
-    assert {k for k in closed if k < gap[0]} <= logged
+    assert {k for k in closed if k < gap[0] - 1} <= logged
     after = [k for k in closed if k > gap[-1]]
     unlogged = [k for k in after if k not in logged]
     assert unlogged == after[: len(unlogged)], "a command is missing later than the restart"

@@ -40,10 +40,19 @@ def within_bounds(
     assert f.p_m_w == pytest.approx(d.p_d_w + f.p_em_w + f.p_brake_w + f.p_slip_w, abs=1e-6)
     assert f.p_slip_w >= 0.0
     if not beyond_the_drive_train(car, model, d):
-        assert f.p_brake_w >= -TOL  # brakes only dissipate
+        assert f.p_brake_w >= -TOL - _rounded_to_zero_torque_w(car, model, d, f)  # dissipate only
     if not engine_on:  # no fuel; the crank only absorbs (a P1 engine's drag, (I1))
         assert f.fuel_rate_gps == 0.0 and f.p_m_w <= 0.0 and f.p_em1_w == 0.0
     CAR_BOUNDS[car](model, d, engine_on, f)
+
+
+def _rounded_to_zero_torque_w(car: str, model: Any, d: Demand, f: PowerFlow) -> float:
+    """The S/P-HEV takes a ring power within ZERO_RING_W as no torque (the engine gives no
+    power); the MG1 power that rounding implies at this ring speed is booked against the
+    brakes (a few uW at walking pace), so the brake bound allows it."""
+    if car != "sp_hev" or not f.engine_on:
+        return 0.0
+    return float(model.feasibility.zero_ring_em1_w(d, f.omega_ice_radps))
 
 
 def _p_hev(m: Any, d: Demand, engine_on: bool, f: PowerFlow) -> None:
