@@ -28,9 +28,11 @@ from hev_em.dp.backward import (
     Backward,
     DpInfeasibleError,
     Moves,
+    Setup,
     setup,
     solve_backward,
 )
+from hev_em.dp.checkpoint import ROWS_BUDGET_BYTES, CheckpointedRows, segment_rows
 from hev_em.dp.forward import _LEFT, DpPolicy, _costate_gpj, _pick
 from hev_em.dp.grid import Grid
 from hev_em.dp.stages import Stage
@@ -104,19 +106,65 @@ class EngineLayout:
 
 @dataclass
 class EngineBackward:
-    """V_k(s, i) of every boundary k, engine state s and node i: rows[k, s, i] + base[k]."""
+    """V_k(s, i) of every boundary k, engine state s and node i: rows[k, s, i] + base[k].
 
-    rows: npt.NDArray[np.floating]
+    rows is the full table, or beyond the budget a CheckpointedRows serving rows[k] (and
+    rows[k, s, i]) from checkpoints with the same values (hev_em.dp.checkpoint)."""
+
+    rows: npt.NDArray[np.floating] | CheckpointedRows
     base_g: FloatArray
     moves: list[Moves]
     grid: Grid
     i0: int
     layout: EngineLayout
+    value_g: float  # V_0 at the initial engine state and SOE0's node
 
-    @property
-    def value_g(self) -> float:
-        s0 = self.layout.initial
-        return float(self.rows[0, s0, self.i0]) + float(self.base_g[0])
+
+@dataclass(frozen=True)
+class _StagePass:
+    """One backward stage over (engine state, node), the one code path of the backward pass
+    and of every recomputed segment (so both give the same floats)."""
+
+    stages: Sequence[Stage]
+    grid: Grid
+    su: Setup
+    lay: EngineLayout
+    store_dtype: type[np.floating]
+    ramp: FloatArray
+
+    def run(
+        self, k: int, vpad: FloatArray, b_lo: int, b_hi: int, row: np.ndarray, base: FloatArray
+    ) -> tuple[int, int]:
+        """V_k from V_{k+1} in vpad: vpad then holds V_k, row (and base[k]) as stored."""
+        from hev_em.dp.stage_values import engine_stage  # compiled: load numba on first use
+
+        lay, pad, m_nodes = self.lay, self.su.pad, self.grid.n_nodes
+        lo, hi = self.su.bounds(k, b_lo, b_hi, self.grid)
+        may_stop = np.array([lay.may_stop(k, c) for c in range(1, lay.c_on + 1)])
+        free = self.stages[k].forced
+        may_start = np.array([free or lay.may_start(k, c) for c in range(1, lay.c_off + 1)])
+        mv, start_g = self.su.moves[k].packed, lay.rules.start_fuel_g
+        vk = engine_stage(vpad, pad, lo, hi, mv, may_stop, may_start, start_g, self.ramp, NARROW)
+        vpad[:, pad : pad + lo] = INF
+        vpad[:, pad + lo : pad + hi + 1] = vk
+        vpad[:, pad + hi + 1 : pad + m_nodes] = INF
+        row[:, :lo] = INF
+        row[:, hi + 1 :] = INF
+        if self.store_dtype is not np.float64:
+            vmin = float(np.min(vk))
+            if math.isfinite(vmin):
+                base[k] = vmin
+                vk = vk - vmin
+        row[:, lo : hi + 1] = vk
+        return lo, hi
+
+    def refill(
+        self, k0: int, k1: int, vpad: FloatArray, b_lo: int, b_hi: int, out: np.ndarray
+    ) -> None:
+        """Rows k1-1 .. k0 into out[k - k0], from padded V_k1 (a copy: it is overwritten)."""
+        scratch = np.zeros(k1 + 1)  # the bases, already known: the same values again
+        for k in range(k1 - 1, k0 - 1, -1):
+            b_lo, b_hi = self.run(k, vpad, b_lo, b_hi, out[k - k0], scratch)
 
 
 def solve_backward_engine(
@@ -127,48 +175,40 @@ def solve_backward_engine(
     at_least: bool = False,
     store_dtype: type[np.floating] = np.float64,
     progress: Callable[[int], None] | None = None,
+    budget_bytes: int = ROWS_BUDGET_BYTES,
 ) -> EngineBackward:
     """Fill V_N .. V_0 over (engine state, node); V_N = 0 at E_ref (or >= E_ref) in every
-    engine state, inf elsewhere (module doc)."""
-    from hev_em.dp.stage_values import engine_stage  # compiled: load numba on first use
-
+    engine state, inf elsewhere (module doc). A table over budget_bytes is checkpointed
+    (hev_em.dp.checkpoint): the same values, one more backward pass in the forward."""
     lay = EngineLayout.of(rules, stages)
     n, m_nodes, n_s = len(stages), grid.n_nodes, lay.n_states
     su = setup(stages, grid, i0)
-    moves, pad, i_ref, top = su.moves, su.pad, su.i_ref, su.top
-    rows = np.empty((n + 1, n_s, m_nodes), dtype=store_dtype)
-    base = np.zeros(n + 1)
+    pad, i_ref, top = su.pad, su.i_ref, su.top
     vpad = np.full((n_s, m_nodes + 2 * pad), INF)
     ramp = np.arange(m_nodes + 2 * pad, dtype=np.float64)
+    sp = _StagePass(stages, grid, su, lay, store_dtype, ramp)
+    row_bytes = n_s * m_nodes * np.dtype(store_dtype).itemsize
+    rows: np.ndarray | CheckpointedRows
+    if (n + 1) * row_bytes <= budget_bytes:
+        rows = np.empty((n + 1, n_s, m_nodes), dtype=store_dtype)
+    else:
+        k_rows = segment_rows(n, row_bytes, vpad.nbytes, budget_bytes)
+        rows = CheckpointedRows(n, k_rows, (n_s, m_nodes), store_dtype, sp.refill)
+    slot = rows.slot if isinstance(rows, CheckpointedRows) else rows.__getitem__
+    base = np.zeros(n + 1)
     b_lo, b_hi = (i_ref, top - 1) if at_least else (i_ref, i_ref)
     vpad[:, pad + b_lo : pad + b_hi + 1] = 0.0
-    rows[n] = vpad[:, pad : pad + m_nodes]
-    start_g = rules.start_fuel_g
+    slot(n)[...] = vpad[:, pad : pad + m_nodes]
     for k in range(n - 1, -1, -1):
-        mv = moves[k]
-        lo, hi = su.bounds(k, b_lo, b_hi, grid)
-        may_stop = np.array([lay.may_stop(k, c) for c in range(1, lay.c_on + 1)])
-        free = stages[k].forced
-        may_start = np.array([free or lay.may_start(k, c) for c in range(1, lay.c_off + 1)])
-        vk = engine_stage(vpad, pad, lo, hi, mv.packed, may_stop, may_start, start_g, ramp, NARROW)
-        b_lo, b_hi = lo, hi
-        vpad[:, pad : pad + lo] = INF
-        vpad[:, pad + lo : pad + hi + 1] = vk
-        vpad[:, pad + hi + 1 : pad + m_nodes] = INF
-        row = rows[k]
-        row[:, :lo] = INF
-        row[:, hi + 1 :] = INF
-        if store_dtype is not np.float64:
-            vmin = float(np.min(vk))
-            if math.isfinite(vmin):
-                base[k] = vmin
-                vk = vk - vmin
-        row[:, lo : hi + 1] = vk
+        if isinstance(rows, CheckpointedRows) and rows.is_checkpoint(k + 1):
+            rows.keep(k + 1, vpad, b_lo, b_hi)
+        b_lo, b_hi = sp.run(k, vpad, b_lo, b_hi, slot(k), base)
         if progress is not None:
             progress(k)
-    if not math.isfinite(float(rows[0, lay.initial, i0])):
+    value_g = float(slot(0)[lay.initial, i0]) + float(base[0])
+    if not math.isfinite(value_g):
         raise DpInfeasibleError("the end constraint cannot be reached from SOE0")
-    return EngineBackward(rows, base, moves, grid, i0, lay)
+    return EngineBackward(rows, base, su.moves, grid, i0, lay, value_g)
 
 
 class EngineDpPolicy(DpPolicy):
@@ -237,15 +277,20 @@ def solve_with_policy(
     modes: ModeSet | None,
     tick: Callable[[int], None] | None,
     serve_beyond: bool = False,
+    budget_bytes: int | None = None,
 ) -> tuple[Backward | EngineBackward, DpPolicy]:
     """The backward pass and its forward policy for the model's engine: the plain DP when
     starts are free (the paper's case, unchanged), the engine-state DP otherwise.
-    `store(n_values)` gives the value function's float type for that many values."""
+    `store(n_values)` gives the value function's float type for that many values;
+    budget_bytes (None: ROWS_BUDGET_BYTES as this module holds it now) bounds the
+    engine-state table (hev_em.dp.checkpoint)."""
     rules = StartRules.of(model.vehicle.engine)
     size = (len(stages) + 1) * grid.n_nodes
     if rules.free:
         bw = solve_backward(stages, grid, i0, at_least, store(size), tick)
         return bw, DpPolicy(model, stages, bw, modes, tick, serve_beyond)
     n_s = EngineLayout.of(rules, stages).n_states
-    ebw = solve_backward_engine(stages, grid, i0, rules, at_least, store(size * n_s), tick)
+    budget = ROWS_BUDGET_BYTES if budget_bytes is None else budget_bytes
+    dtype = store(size * n_s)
+    ebw = solve_backward_engine(stages, grid, i0, rules, at_least, dtype, tick, budget)
     return ebw, EngineDpPolicy(model, stages, ebw, modes, tick, serve_beyond)
