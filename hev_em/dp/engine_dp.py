@@ -10,7 +10,10 @@ min_off_s. The engine is off, free to start, before step 0; any engine state may
 cycle. Each transition uses the stage's own moves (hev_em.dp.backward), split by engine
 state, on the same grid, so the discretised problem is the one hev_em.dp.reference
 enumerates with the same states (test/dp/test_dp_starts.py); with free starts the plain
-DP of hev_em.dp.backward is used, unchanged.
+DP of hev_em.dp.backward is used, unchanged. A value table over ROWS_BUDGET_BYTES (a day
+at 0.05 %) is not kept whole: the forward pass reads its rows from checkpoints of the
+backward pass, recomputed by the same stage code (hev_em.dp.checkpoint), so every value and
+result is the one the whole table gives.
 """
 
 from __future__ import annotations
