@@ -8,31 +8,7 @@ no ROS; the ROS nodes live in :mod:`hev_em.nodes` and :mod:`hev_em_sim` (README.
 
 __version__ = "0.1.0"
 
-from hev_em.api import (
-    BatchResult,
-    BatchRun,
-    Cycle,
-    DpResult,
-    Run,
-    VehicleParams,
-    load_cycle,
-    load_vehicle,
-    simulate,
-    simulate_batch,
-    solve_dp,
-)
+from hev_em import api
+from hev_em.api import *  # noqa: F403 - the public API is api.__all__, written once there
 
-__all__ = [
-    "BatchResult",
-    "BatchRun",
-    "Cycle",
-    "DpResult",
-    "Run",
-    "VehicleParams",
-    "__version__",
-    "load_cycle",
-    "load_vehicle",
-    "simulate",
-    "simulate_batch",
-    "solve_dp",
-]
+__all__ = [*api.__all__, "__version__"]

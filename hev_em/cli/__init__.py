@@ -29,6 +29,7 @@ from hev_em.cli.common import (
     _record_path,
     _user_errors,
     _vehicle,
+    command_parser,
 )
 from hev_em.cli.mismatch import (
     _controller_model,
@@ -256,10 +257,7 @@ def build_parser() -> argparse.ArgumentParser:
     def add(
         name: str, fn: Callable[[argparse.Namespace], int], helptext: str, cycle: bool = True
     ) -> argparse.ArgumentParser:
-        p = sub.add_parser(name, help=helptext, description=helptext)
-        p.set_defaults(func=fn)
-        p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-        p.add_argument("--out", metavar="DIR", help="write result.json, timeseries.csv, plots")
+        p = command_parser(sub, name, fn, helptext, "write result.json, timeseries.csv, plots")
         if cycle:
             p.add_argument(
                 "--cycle",

@@ -109,3 +109,19 @@ def _modes(text: str) -> Any:
         return ModeSet.parse(text)
     except ValueError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def command_parser(
+    sub: Any,
+    name: str,
+    fn: Any,
+    helptext: str,
+    out_help: str,
+    json_help: str = "print one JSON object on stdout",
+) -> argparse.ArgumentParser:
+    """A subcommand with the --json and --out options every command has."""
+    p: argparse.ArgumentParser = sub.add_parser(name, help=helptext, description=helptext)
+    p.set_defaults(func=fn)
+    p.add_argument("--json", action="store_true", help=json_help)
+    p.add_argument("--out", metavar="DIR", help=out_help)
+    return p

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from hev_em.cli.common import CliError, _emit, _out_dir, _positive_float
+from hev_em.cli.common import CliError, _emit, _out_dir, _positive_float, command_parser
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
@@ -25,12 +25,11 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 def _add_validate(sub: Any) -> None:
     text = "baseline, PI lambda and DP over a corpus of drives, per vehicle"
-    p = sub.add_parser("validate", help=text, description=text)
-    p.set_defaults(func=cmd_validate)
+    p = command_parser(
+        sub, "validate", cmd_validate, text, "write validate.md, result.json, validate.png"
+    )
     p.add_argument("paths", nargs="+", metavar="DIR|CSV", help="drives: CSV files, directories")
     p.add_argument("--vehicle", action="append", metavar="YAML", help="repeatable (default: all 3)")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.add_argument("--out", metavar="DIR", help="write validate.md, result.json, validate.png")
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
     p.add_argument("--dp-resolution", type=_positive_float, default=5e-4, help="DP SOE step")
 
@@ -72,13 +71,12 @@ def cmd_robustness(args: argparse.Namespace) -> int:
 
 def _add_robustness(sub: Any) -> None:
     text = "the nominal controller on perturbed cars: fuel, SOE, clamps against DP"
-    p = sub.add_parser("robustness", help=text, description=text)
-    p.set_defaults(func=cmd_robustness)
+    p = command_parser(
+        sub, "robustness", cmd_robustness, text, "write robustness.md and result.json"
+    )
     p.add_argument("--vehicle", metavar="YAML", help="the nominal vehicle (default: the P-HEV)")
     p.add_argument("--cycle", action="append", help="repeatable (default: nedc, wltc3b, ftp75)")
     p.add_argument("--no-dp", action="store_true", help="leave out DP on the true car")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.add_argument("--out", metavar="DIR", help="write robustness.md and result.json")
 
 
 def add_study_commands(sub: Any) -> None:

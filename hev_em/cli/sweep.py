@@ -11,7 +11,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from hev_em.cli.common import CliError, _emit, _finite, _out_dir
+from hev_em.cli.common import CliError, _emit, _finite, _out_dir, command_parser
 from hev_em.strategy.factory import STRATEGIES
 
 #: Columns of the text table (after the labels), when the run finished.
@@ -90,10 +90,14 @@ def rows_text(rows: list[dict[str, Any]], keys: list[str]) -> str:
 def add_sweep_command(sub: Any) -> None:
     """Register ``hev-em sweep`` on the subcommand parsers ``sub``."""
     helptext = "simulate over the product of cycles, vehicles, strategies and --set values"
-    p = sub.add_parser("sweep", help=helptext, description=helptext)
-    p.set_defaults(func=cmd_sweep)
-    p.add_argument("--json", action="store_true", help="print the rows as one JSON object")
-    p.add_argument("--out", metavar="DIR", help="write the rows to sweep.json and sweep.csv")
+    p = command_parser(
+        sub,
+        "sweep",
+        cmd_sweep,
+        helptext,
+        "write the rows to sweep.json and sweep.csv",
+        "print the rows as one JSON object",
+    )
     p.add_argument(
         "--cycle",
         action="append",
