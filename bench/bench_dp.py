@@ -233,7 +233,7 @@ def day_and_scaling(lengths: tuple[int, ...]) -> tuple[list[str], dict[str, Any]
     results = [in_subprocess(n, DAY_RES) for n in lengths]
     day = results[-1] if lengths[-1] == DAY_STEPS else in_subprocess(DAY_STEPS, DAY_RES)
     ok = day["wall_s"] <= 30.0 and day["peak_rss_mb"] <= 1024.0
-    ok15 = day["wall_s"] <= 10.0 and day["peak_rss_mb"] <= 1024.0
+    wall15, mem15 = day["wall_s"] <= 10.0, day["peak_rss_mb"] <= 1024.0
     lines = [
         "## 24-hour cycle at 0.05 % (NEDC repeated 73.2 times, 86,400 steps, 1001 nodes)",
         "",
@@ -241,10 +241,14 @@ def day_and_scaling(lengths: tuple[int, ...]) -> tuple[list[str], dict[str, Any]
         f"{day['parts']['backward']:.2f}, forward {day['parts']['forward']:.2f}); peak RSS of "
         f"the whole process {day['peak_rss_mb']:.0f} MB ({day['rss_before_mb']:.0f} MB of it "
         f"before the DP started): **{'meets' if ok else 'MISSES'}** 30 s and 1 GB, "
-        f"**{'meets' if ok15 else 'MISSES'}** issue 15's 10 s and 1 GB",
+        f"issue 15's 10 s: **{'meets' if wall15 else 'MISSES'}**, its 1 GB: "
+        f"**{'meets' if mem15 else 'MISSES'}**",
         f"- fuel {day['fuel_g']:.1f} g, end SOE {day['soe_end']:.6f}",
         "- V is stored in float32 relative to each stage's minimum beyond 32 MB "
-        "(~1e-5 g resolution; every fuel of the forward run is float64 through the plant)",
+        "(~1e-5 g resolution; every fuel of the forward run is float64 through the plant); "
+        "above 512 MB of rows the engine-state DP keeps checkpoints and recomputes each "
+        "segment in the forward pass (hev_em/dp/checkpoint.py), so memory above the "
+        "checkpoints is not linear in the length",
         "- the repeated cycle makes the stage cache hit: a real day of distinct demands "
         "would spend about 60 us per step more on stages (the law's bounds and kinks)",
         "",
