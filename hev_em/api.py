@@ -12,9 +12,9 @@ the CLI, the nodes and the tests call the same functions.
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
+from hev_em.analysis.simulate_report import reported_run
 from hev_em.cycles import Cycle
 from hev_em.cycles import load_cycle as _load_cycle
 from hev_em.dp import DEFAULT_SOE_RES, DpResult
@@ -29,8 +29,6 @@ from hev_em.sim.batch import BatchResult, BatchRun
 from hev_em.sim.batch import simulate_batch as _simulate_batch
 from hev_em.sim.run import Run
 from hev_em.sim.sensor import SoeSensor
-from hev_em.sim.simulate import simulate as _simulate
-from hev_em.strategy.factory import make_strategy
 from hev_em.strategy.modes import ModeSet
 
 
@@ -60,8 +58,8 @@ def simulate(
     lambda_gpj fixes the equivalence factor of "ecms"; modes limits the law to some of
     MA, C, MO, R (e.g. "MO,C"); soe0 defaults to the vehicle's battery.soe0. `controller` is
     the strategy's model of the car (default: `vehicle` itself), `sensor` the bias and noise
-    of the SOE it is told (docs/model_mismatch.md). run.extra["wall_s"]: the wall time of
-    the run itself, after the model is built and the demand computed.
+    of the SOE it is told (docs/model_mismatch.md). run.extra holds the fields of
+    `hev-em simulate --json` (analysis.simulate_report), wall_s the run itself.
     """
     model = make_topology(vehicle)
     ctrl = model if controller is None else make_topology(controller)
@@ -69,11 +67,10 @@ def simulate(
         raise ConfigError(f"controller {ctrl.vehicle.name}: not a {vehicle.topology} vehicle")
     mode_set = ModeSet.parse(modes) if modes is not None else None
     demand = demand_series(vehicle, cycle)
-    law = make_strategy(ctrl, strategy, lambda_gpj, mode_set)
-    t0 = time.perf_counter()
-    run = _simulate(model, demand, law, soe0, None, sensor, ctrl.battery.e_cap_j)
-    run.extra["wall_s"] = time.perf_counter() - t0  # the run itself, as simulate's JSON has it
-    return run
+    return reported_run(
+        model, demand, strategy, lambda_gpj=lambda_gpj, modes=mode_set, soe0=soe0,
+        controller=ctrl, sensor=sensor,
+    )  # fmt: skip
 
 
 def solve_dp(
