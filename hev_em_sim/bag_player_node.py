@@ -127,8 +127,8 @@ def _schema_mismatch(reader: Any, type_name: str) -> str:
         return f"its schema of {type_name} cannot be parsed ({exc})"
     for name, fields in installed.items():
         if recorded.get(name) != fields:
-            want = ", ".join(f.name for f in fields)
-            got = ", ".join(f.name for f in recorded.get(name, [])) or "missing"
+            want = ", ".join(field for field, _ in fields)
+            got = ", ".join(field for field, _ in recorded.get(name, [])) or "missing"
             return f"its {name} is not the installed one (fields {got}; installed: {want})"
     return ""
 

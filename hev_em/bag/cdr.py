@@ -20,28 +20,25 @@ from rosbags.typesys.store import Typestore
 from hev_em.bag.schema import DTYPES
 
 
-class EncodeError(ValueError):
-    """Values that do not fit the message definition (unknown field, wrong type or range)."""
-
-
-def encode(store: Typestore, type_name: str, values: Any) -> bytes:
-    """CDR bytes (little endian, with encapsulation header) of ``values`` as a ``type_name``."""
-    message = _build(store, type_name, values, type_name)
+def encode(store: Typestore, type_name: str, values: Any, topic: str) -> bytes:
+    """CDR bytes (little endian, with encapsulation header) of ``values`` as a ``type_name``;
+    a ValueError naming ``topic`` for values that do not fit (unknown field, type or range)."""
     try:
+        message = _build(store, type_name, values, type_name)
         return bytes(store.serialize_cdr(message, type_name, little_endian=True))
     except (SerdeError, struct.error, TypeError, ValueError, OverflowError, AttributeError) as exc:
-        raise EncodeError(str(exc)) from None  # a value of the wrong type or out of range
+        raise ValueError(f"cannot encode a {type_name} for {topic}: {exc}") from None
 
 
 def _build(store: Typestore, type_name: str, values: Any, where: str) -> Any:
     """The rosbags message object of ``values``; unknown names fail here with their path."""
     if not isinstance(values, Mapping):
-        raise EncodeError(f"{where}: expected a dict for a {type_name}, got {type(values)}")
+        raise ValueError(f"{where}: expected a dict for a {type_name}, got {type(values)}")
     fields = store.fielddefs[type_name][1]
     names = [name for name, _desc in fields]
     unknown = sorted(str(key) for key in set(values) - set(names))
     if unknown:
-        raise EncodeError(
+        raise ValueError(
             f"{where}: {type_name} has no field(s) {', '.join(unknown)}; "
             f"fields are {', '.join(names)}"
         )
@@ -61,7 +58,7 @@ def _value(store: Typestore, desc: Any, value: Any, where: str) -> Any:
     if value is None:
         value = [] if kind == Nodetype.SEQUENCE else [None] * size
     if isinstance(value, (Mapping, str, bytes)):
-        raise EncodeError(f"{where}: expected a list, got {type(value)}")
+        raise ValueError(f"{where}: expected a list, got {type(value)}")
     if item_kind == Nodetype.NAME:
         return [
             _build(store, item_spec, {} if v is None else v, f"{where}[{i}]")
@@ -73,7 +70,7 @@ def _value(store: Typestore, desc: Any, value: Any, where: str) -> Any:
     try:
         return np.asarray([_scalar(base, v) for v in value], dtype=DTYPES[base])
     except (TypeError, ValueError, OverflowError) as exc:
-        raise EncodeError(f"{where}: {exc}") from None
+        raise ValueError(f"{where}: {exc}") from None
 
 
 def _scalar(base: str, value: Any) -> Any:

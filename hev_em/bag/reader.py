@@ -13,9 +13,10 @@ from typing import Any, NamedTuple
 import numpy as np
 from mcap.records import Channel, Message, Schema
 from mcap_ros2.decoder import DecoderFactory
+from rosbags.interfaces import Nodetype
 
 from hev_em.bag.mcap_file import BagError, McapFile, bag_files
-from hev_em.bag.schema import DTYPES, MsgField, parse_schema_text
+from hev_em.bag.schema import DTYPES, nested_type, parse_schema_text
 
 # Types mcap_ros2 decodes without a definition in the schema text.
 _BUILTIN_TYPES = frozenset({"builtin_interfaces/msg/Time", "builtin_interfaces/msg/Duration"})
@@ -53,7 +54,7 @@ class BagReader:
         self.files, self.metadata = bag_files(self.path)
         self._files = [McapFile(f) for f in self.files]
         self._decoders: dict[tuple[str, bytes], Any] = {}
-        self._fields: dict[str, dict[str, dict[str, MsgField]]] = {}  # type -> type -> fields
+        self._fields: dict[str, dict[str, dict[str, Any]]] = {}  # type -> type -> fields
         self._topics: dict[str, str] = {}
         self._qos: dict[str, str] = {}
         self._counts: dict[str, int] = {}
@@ -102,14 +103,13 @@ class BagReader:
         except Exception as exc:  # SchemaError; the vendored rosidl parser raises many types
             raise BagError(f"{path}: schema of {schema.name} cannot be parsed: {exc}") from None
         for type_name, fields in parsed.items():
-            for f in fields:
-                if not f.is_primitive and f.base_type not in {*parsed, *_BUILTIN_TYPES}:
+            for name, desc in fields:
+                if nested_type(desc) not in {None, *parsed, *_BUILTIN_TYPES}:
                     raise BagError(
                         f"{path}: schema of {schema.name} lacks the definition of "
-                        f"{f.base_type} (field {f.name} of {type_name})"
+                        f"{nested_type(desc)} (field {name} of {type_name})"
                     )
-        fields_by_type = {name: {f.name: f for f in fields} for name, fields in parsed.items()}
-        self._fields.setdefault(schema.name, fields_by_type)
+        self._fields.setdefault(schema.name, {name: dict(f) for name, f in parsed.items()})
         self._decoders[key] = decoder
         return decoder
 
@@ -178,7 +178,7 @@ class BagReader:
         """Read every byte and decode every message; returns the count, or raises BagError."""
         return sum(1 for _ in self.messages())
 
-    def _leaf(self, type_name: str, path: str) -> MsgField:
+    def _leaf(self, type_name: str, path: str) -> Any:
         """The field at a dotted path, descending through nested (non-array) messages."""
         current, parts = type_name, path.split(".")
         for i, part in enumerate(parts):
@@ -188,11 +188,10 @@ class BagReader:
                 raise BagError(
                     f"{self.path}: {type_name} has no field {path!r} ({current} fields: {known})"
                 )
-            leaf = fields[part]
-            if i < len(parts) - 1 and (leaf.is_primitive or leaf.is_array):
+            kind, current = fields[part]
+            if i < len(parts) - 1 and kind != Nodetype.NAME:
                 raise BagError(f"{self.path}: {type_name}.{path}: cannot descend into {part}")
-            current = leaf.base_type
-        return leaf
+        return fields[part]
 
     def to_arrays(self, topic: str, fields: Sequence[str]) -> dict[str, np.ndarray]:
         """Numpy arrays of the given (dotted) fields of a topic, plus ``log_time_ns``: scalar
@@ -211,9 +210,9 @@ class BagReader:
                 column.append(value)
         out: dict[str, np.ndarray] = {"log_time_ns": np.asarray(times, dtype=np.int64)}
         for name, values in columns.items():
-            leaf = leaves[name]
-            if leaf.is_primitive and not leaf.is_array:
-                out[name] = np.asarray(values, dtype=DTYPES[leaf.base_type])
+            kind, spec = leaves[name]
+            if kind == Nodetype.BASE:
+                out[name] = np.asarray(values, dtype=DTYPES[spec[0]])
             else:
                 out[name] = np.empty(len(values), dtype=object)
                 out[name][:] = values

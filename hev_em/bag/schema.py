@@ -12,12 +12,12 @@ import os
 import re
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from rosbags.interfaces import Nodetype
+from rosbags.interfaces.typing import Fielddefs, Typesdict
 from rosbags.typesys import Stores, TypesysError, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
@@ -26,7 +26,6 @@ DELIMITER = "=" * 80
 _NUMERIC = [f"{sign}int{bits}" for sign in ("", "u") for bits in (8, 16, 32, 64)]
 DTYPES: dict[str, Any] = {name: np.dtype(name).type for name in [*_NUMERIC, "float32", "float64"]}
 DTYPES.update(bool=np.bool_, byte=np.uint8, char=np.int8, string=np.str_, wstring=np.str_)
-PRIMITIVE_TYPES = frozenset(DTYPES)
 _NAME = r"[A-Za-z][A-Za-z0-9_]*"
 _TYPE_NAME_RE = re.compile(rf"^({_NAME})/(?:({_NAME})/)?({_NAME})$")
 _MSG_DEFS = Path(__file__).resolve().parents[2] / "msg_defs"  # a checkout's own interfaces
@@ -37,20 +36,13 @@ class SchemaError(LookupError):
     """A type name is malformed, or its definition cannot be found, read or parsed."""
 
 
-@dataclass(frozen=True)
-class MsgField:
-    """One field of a ``.msg`` definition (constants are not fields)."""
-
-    name: str
-    base_type: str  # a primitive name, or a full message type name "pkg/msg/Type"
-    is_array: bool = False
-    array_size: int | None = None  # fixed size, or the upper bound when is_upper_bound
-    is_upper_bound: bool = False
-
-    @property
-    def is_primitive(self) -> bool:
-        """True for a builtin type (CDR scalar or string), False for a nested message."""
-        return self.base_type in PRIMITIVE_TYPES
+def nested_type(desc: Any) -> str | None:
+    """The message type a rosbags field definition holds (itself or as the items of an array
+    or sequence); None for a primitive or an array of primitives."""
+    kind, spec = desc
+    if kind in (Nodetype.ARRAY, Nodetype.SEQUENCE):
+        kind, spec = spec[0]
+    return spec if kind == Nodetype.NAME else None
 
 
 def split_type_name(type_name: str) -> tuple[str, str, str]:
@@ -86,8 +78,9 @@ def default_search_path() -> list[Path]:
     return list(dict.fromkeys(Path(p) / "share" for p in prefixes if p))
 
 
-@functools.lru_cache(maxsize=256)
-def _find_msg_file(type_name: str, search_path: SearchKey) -> Path:
+def find_msg_file(type_name: str, search_path: Sequence[Path] | None = None) -> Path:
+    """Path of the ``.msg`` file of ``type_name``: ``search_path`` (share roots) first, then
+    :func:`default_search_path`, then a checkout's ``msg_defs/msg`` for ``hev_em_msgs``."""
     pkg, interface, name = split_type_name(type_name)
     roots = [*(search_path or ()), *default_search_path()]
     tried = [root / pkg / interface / f"{name}.msg" for root in roots]
@@ -103,12 +96,6 @@ def _find_msg_file(type_name: str, search_path: SearchKey) -> Path:
     )
 
 
-def find_msg_file(type_name: str, search_path: Sequence[Path] | None = None) -> Path:
-    """Path of the ``.msg`` file of ``type_name``: ``search_path`` (share roots) first, then
-    :func:`default_search_path`, then a checkout's ``msg_defs/msg`` for ``hev_em_msgs``."""
-    return _find_msg_file(full_type_name(type_name), _key(search_path))
-
-
 @functools.lru_cache(maxsize=256)
 def msg_text(type_name: str, search_path: SearchKey = None) -> str:
     """The verbatim ``.msg`` text of one type (comments included)."""
@@ -120,38 +107,29 @@ def msg_text(type_name: str, search_path: SearchKey = None) -> str:
 
 
 @functools.lru_cache(maxsize=256)
-def _parse(text: str, type_name: str) -> tuple[tuple[str, tuple[MsgField, ...]], ...]:
-    """Fields of every type a ``ros2msg`` text defines, in order (cached: parsing takes ms)."""
+def _types(text: str, type_name: str) -> Typesdict:
+    """rosbags' definitions of every type a ``ros2msg`` text defines (cached: parsing takes ms)."""
     try:
-        types = get_types_from_msg(text, type_name)
+        return get_types_from_msg(text, type_name)
     except TypesysError as exc:
         where = "; ".join(str(exc).splitlines()[2:])[:200]
         raise SchemaError(f"cannot parse the definition of {type_name} ({where})") from None
-    return tuple((name, tuple(_field(*f) for f in fields)) for name, (_, fields) in types.items())
 
 
-def _field(name: str, desc: Any) -> MsgField:
-    kind, spec = desc
-    if kind in (Nodetype.BASE, Nodetype.NAME):
-        return MsgField(name, spec[0] if kind == Nodetype.BASE else spec)
-    (item_kind, item_spec), size = spec
-    base = item_spec[0] if item_kind == Nodetype.BASE else item_spec
-    return MsgField(name, base, True, size or None, kind == Nodetype.SEQUENCE and size > 0)
-
-
-def parse_fields(type_name: str, search_path: Sequence[Path] | None = None) -> list[MsgField]:
-    """The fields of a message type, in order, with nested types as full names."""
-    name = full_type_name(type_name)
-    return list(dict(_parse(msg_text(name, _key(search_path)), name))[name])
-
-
-def parse_schema_text(type_name: str, text: str) -> dict[str, list[MsgField]]:
-    """Field lists of every type in a concatenated ``ros2msg`` text, keyed by full type name.
+def parse_schema_text(type_name: str, text: str) -> dict[str, Fielddefs]:
+    """rosbags' field definitions of every type in a concatenated ``ros2msg`` text, in order,
+    keyed by full type name (nested types as full names; constants are not fields).
 
     The first block is ``type_name`` itself; each later block names itself on a ``MSG:`` line
     (either spelling). Used on schemas read from a bag, which may differ from local files.
     """
-    return {name: list(fields) for name, fields in _parse(text, full_type_name(type_name))}
+    return {name: fields for name, (_, fields) in _types(text, full_type_name(type_name)).items()}
+
+
+def parse_fields(type_name: str, search_path: Sequence[Path] | None = None) -> Fielddefs:
+    """The field definitions of a message type as its local ``.msg`` file has them."""
+    name = full_type_name(type_name)
+    return parse_schema_text(name, msg_text(name, _key(search_path)))[name]
 
 
 def schema_text(
@@ -169,7 +147,7 @@ def _schema_text_cached(type_name: str, search_path: SearchKey, full_names: bool
         if depth > 50:
             raise SchemaError(f"{type_name}: dependency chain deeper than 50 (a cycle?)")
         parts = [msg_text(name, search_path)]
-        refs = {f.base_type for f in parse_fields(name, search_path) if not f.is_primitive}
+        refs = {ref for _, desc in parse_fields(name, search_path) if (ref := nested_type(desc))}
         for dep in sorted(refs - seen, key=_short_name):  # rosbag2: a std::set of pkg/Type
             if dep in seen:  # met deeper inside an earlier dependency
                 continue
@@ -185,10 +163,7 @@ def _schema_text_cached(type_name: str, search_path: SearchKey, full_names: bool
 def typestore(type_name: str, text: str) -> Typestore:
     """A rosbags typestore holding ``type_name`` and its dependencies as ``text`` defines them."""
     store = get_typestore(Stores.EMPTY)  # builtin_interfaces Time and Duration
-    try:
-        store.register(get_types_from_msg(text, type_name))
-    except TypesysError as exc:
-        raise SchemaError(f"cannot parse the definition of {type_name}: {exc}") from None
+    store.register(_types(text, type_name))
     return store
 
 
@@ -207,5 +182,5 @@ def type_description_hash(type_name: str, search_path: Sequence[Path] | None = N
 
 def clear_caches() -> None:
     """Forget cached files and texts (after .msg files changed, e.g. in tests)."""
-    for cached in (_find_msg_file, msg_text, _parse, _schema_text_cached):
+    for cached in (msg_text, _types, _schema_text_cached):
         cached.cache_clear()

@@ -26,7 +26,6 @@ from hev_em.bag import qos as _qos
 from hev_em.bag.schema import full_type_name, schema_text, type_description_hash, typestore
 
 METADATA_VERSION = 9  # rosbag2 bag metadata version of ROS 2 Jazzy
-COMPRESSIONS = ("zstd", "lz4", "none")
 
 
 def _library() -> str:
@@ -37,10 +36,10 @@ def _library() -> str:
 
 
 def _compression_type(name: str | None) -> CompressionType:
-    key = (name or "none").lower()
-    if key not in COMPRESSIONS:
-        raise ValueError(f"compression must be one of {', '.join(COMPRESSIONS)}; got {name!r}")
-    return CompressionType[key.upper()]  # zstandard and lz4 are requirements
+    try:
+        return CompressionType[(name or "none").upper()]  # zstandard and lz4 are requirements
+    except KeyError:
+        raise ValueError(f"compression must be one of zstd, lz4, none; got {name!r}") from None
 
 
 @dataclass
@@ -88,7 +87,7 @@ class BagWriter:
         self._topics: dict[str, _Topic] = {}
         self._schema_ids: dict[str, int] = {}
         self._times: tuple[int, int] | None = None  # earliest and latest log time
-        self._chunk_first_ns: int | None = None
+        self._chunk_first_ns = 0  # log time of the open chunk's first message
         self._chunk_messages = 0
         self._custom_data: dict[str, str] = {}  # metadata.yaml's custom_data, from add_metadata
         self._target = files.Target(Path(path), _bag_dir, atomic=atomic, overwrite=overwrite)
@@ -176,14 +175,14 @@ class BagWriter:
             self.message_count += 1
             first, last = self._times or (log_time_ns, log_time_ns)
             self._times = (min(first, log_time_ns), max(last, log_time_ns))
-            if self._chunk_first_ns is None:
+            if self._chunk_messages == 0:
                 self._chunk_first_ns = log_time_ns
             self._chunk_messages += 1
             if (
                 self._chunk_messages >= self._chunk_max_messages
                 or log_time_ns - self._chunk_first_ns >= self._chunk_duration_ns
             ):
-                self._flush_locked()
+                self.flush()
 
     def write_dict(
         self, topic: str, values: Mapping[str, Any], t_ns: int, publish_time_ns: int | None = None
@@ -195,22 +194,15 @@ class BagWriter:
         with self._lock:
             type_name = self._topic(topic).type_name
             text = schema_text(type_name, full_names=self._msg_full_names)
-            try:
-                data = cdr.encode(typestore(type_name, text), type_name, values)
-            except cdr.EncodeError as exc:
-                raise ValueError(f"cannot encode a {type_name} for {topic}: {exc}") from None
+            data = cdr.encode(typestore(type_name, text), type_name, values, topic)
             self.write(topic, data, t_ns, publish_time_ns)
-
-    def _flush_locked(self) -> None:
-        self._mcap.flush()  # closes the open chunk and flushes the stream to the OS
-        self._chunk_first_ns = None
-        self._chunk_messages = 0
 
     def flush(self) -> None:
         """Close the open chunk and hand everything written so far to the OS."""
         with self._lock:
             self._check_open()
-            self._flush_locked()
+            self._mcap.flush()  # closes the open chunk and flushes the stream to the OS
+            self._chunk_messages = 0
 
     def _metadata(self) -> Metadata:
         """rosbag2's ``rosbag2_bagfile_information`` (Jazzy's values) of what was written."""

@@ -6,6 +6,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from rosbags.interfaces import Nodetype
+
 from hev_em.bag import BagWriter
 from hev_em.bag.schema import parse_fields
 
@@ -42,23 +44,26 @@ _INT_RANGES = {
 def sample_dict(type_name: str, k: int, depth: int = 0) -> dict[str, Any]:
     """Every field of ``type_name`` set to a value that depends on ``k`` (exact in binary)."""
     out: dict[str, Any] = {}
-    for i, f in enumerate(parse_fields(type_name)):
+    for i, (name, (kind, spec)) in enumerate(parse_fields(type_name)):
         seed = k * 7 + i
-        if f.is_primitive:
+        is_array = kind in (Nodetype.ARRAY, Nodetype.SEQUENCE)
+        item_kind, item_spec = spec[0] if is_array else (kind, spec)
+        if item_kind == Nodetype.BASE:
+            base = item_spec[0]
             value: Any
-            if f.base_type in ("float32", "float64"):
+            if base in ("float32", "float64"):
                 value = seed * 0.25 - 3.5
-            elif f.base_type == "bool":
+            elif base == "bool":
                 value = seed % 2 == 0
-            elif f.base_type == "string":
-                value = f"{f.name}-{k}"
+            elif base == "string":
+                value = f"{name}-{k}"
             else:
-                value = seed % _INT_RANGES[f.base_type]
-            out[f.name] = [value, value] if f.is_array else value
-        elif f.is_array:
-            out[f.name] = [sample_dict(f.base_type, k + j, depth + 1) for j in range(2)]
+                value = seed % _INT_RANGES[base]
+            out[name] = [value, value] if is_array else value
+        elif is_array:
+            out[name] = [sample_dict(item_spec, k + j, depth + 1) for j in range(2)]
         else:
-            out[f.name] = sample_dict(f.base_type, k, depth + 1)
+            out[name] = sample_dict(item_spec, k, depth + 1)
     if type_name == "builtin_interfaces/msg/Time":
         out["nanosec"] = (k * 1_000_003) % 1_000_000_000
     return out

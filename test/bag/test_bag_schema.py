@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 from bag_helpers import ALL_TYPES
 from mcap_ros2._dynamic import generate_dynamic
+from rosbags.interfaces import Nodetype
 
 from hev_em.bag import schema
 from hev_em.bag.schema import (
@@ -112,12 +113,13 @@ def test_dependencies_sorted_depth_first_each_once(tmp_path: Path) -> None:
         "MSG: demo_msgs/Leaf",
         "MSG: demo_msgs/Zed",
     ]
-    fields = {f.name: f for f in parse_fields("demo_msgs/Top", search_path=[tmp_path])}
+    fields = dict(parse_fields("demo_msgs/Top", search_path=[tmp_path]))
     assert list(fields) == ["z", "alphas", "fixed", "short_text", "bounded"]
-    assert fields["alphas"].base_type == "demo_msgs/msg/Alpha" and fields["alphas"].is_array
-    assert fields["fixed"].array_size == 3 and not fields["fixed"].is_upper_bound
-    assert fields["bounded"].is_upper_bound and fields["bounded"].array_size == 4
-    assert fields["short_text"].base_type == "string" and not fields["short_text"].is_array
+    alpha = (Nodetype.NAME, "demo_msgs/msg/Alpha")
+    assert fields["alphas"] == (Nodetype.SEQUENCE, (alpha, 0))  # unbounded sequence
+    assert fields["fixed"] == (Nodetype.ARRAY, (alpha, 3))  # fixed size 3, not a bound
+    assert fields["bounded"] == (Nodetype.SEQUENCE, ((Nodetype.BASE, ("int32", 0)), 4))
+    assert fields["short_text"] == (Nodetype.BASE, ("string", 8))  # not an array
     assert "demo_msgs/msg/Top" in generate_dynamic("demo_msgs/msg/Top", text)
 
 
@@ -132,9 +134,10 @@ def test_parse_schema_text_reads_both_msg_line_spellings() -> None:
             "std_msgs/msg/Header",
             "builtin_interfaces/msg/Time",
         ]
-        status = {f.name: f for f in types["diagnostic_msgs/msg/DiagnosticStatus"]}
-        assert status["level"].base_type == "byte"
-        assert status["values"].base_type == "diagnostic_msgs/msg/KeyValue"
+        status = dict(types["diagnostic_msgs/msg/DiagnosticStatus"])
+        assert status["level"] == (Nodetype.BASE, ("byte", 0))
+        key_value = (Nodetype.NAME, "diagnostic_msgs/msg/KeyValue")
+        assert status["values"] == (Nodetype.SEQUENCE, (key_value, 0))
 
 
 def test_unknown_and_malformed_names_raise_schema_error() -> None:
