@@ -59,16 +59,11 @@ def _value(store: Typestore, desc: Any, value: Any, where: str) -> Any:
         value = [] if kind == Nodetype.SEQUENCE else [None] * size
     if isinstance(value, (Mapping, str, bytes)):
         raise ValueError(f"{where}: expected a list, got {type(value)}")
-    if item_kind == Nodetype.NAME:
-        return [
-            _build(store, item_spec, {} if v is None else v, f"{where}[{i}]")
-            for i, v in enumerate(value)
-        ]
-    base = item_spec[0]
-    if base in ("string", "wstring"):
-        return [_scalar(base, v) for v in value]
+    items = [_value(store, spec[0], v, f"{where}[{i}]") for i, v in enumerate(value)]
+    if item_kind == Nodetype.NAME or item_spec[0] in ("string", "wstring"):
+        return items
     try:
-        return np.asarray([_scalar(base, v) for v in value], dtype=DTYPES[base])
+        return np.asarray(items, dtype=DTYPES[item_spec[0]])
     except (TypeError, ValueError, OverflowError) as exc:
         raise ValueError(f"{where}: {exc}") from None
 

@@ -1,26 +1,210 @@
 """Read rosbag2 MCAP bags (a ``.mcap`` file or a bag directory), including crashed recordings.
 
-Each file is walked by :class:`hev_em.bag.mcap_file.McapFile`; messages decode with
-``mcap_ros2``'s decoder factory, and field types come from the schema the bag stores.
+Each file is walked once at open through mcap's ``StreamReader(validate_crcs=True)``. A file
+without a valid footer (a recorder killed with SIGKILL) is read up to its first cut or damaged
+record, so every complete chunk is recovered; in a file with a valid footer the same stop is
+corruption, a :class:`BagError` naming file and byte. Messages decode with ``mcap_ros2``'s
+decoder factory, and field types come from the schema the bag stores.
 """
 
 from __future__ import annotations
 
+import operator
+import struct
+import zlib
+from collections import Counter
 from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import IO, Any, NamedTuple, cast
 
 import numpy as np
-from mcap.records import Channel, Message, Schema
+import yaml
+import zstandard
+from mcap.exceptions import McapError
+from mcap.reader import make_reader
+from mcap.records import Channel, DataEnd, Footer, Header, McapRecord, Message, Metadata, Schema
+from mcap.stream_reader import CRCValidationError, StreamReader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.interfaces import Nodetype
 
-from hev_em.bag.mcap_file import BagError, McapFile, bag_files
 from hev_em.bag.schema import DTYPES, nested_type, parse_schema_text
 
+MAGIC = b"\x89MCAP0\r\n"
+_TAIL = 9 + 20 + len(MAGIC)  # Footer record (summary_start, summary_offset_start, crc), magic
+_FOOTER_START = b"\x02" + (20).to_bytes(8, "little")  # a Footer's opcode and length
+# What a damaged record makes the parsers and decompressors raise (lz4: RuntimeError).
+_DAMAGE = (McapError, ValueError, struct.error, RuntimeError, zstandard.ZstdError, MemoryError)
 # Types mcap_ros2 decodes without a definition in the schema text.
 _BUILTIN_TYPES = frozenset({"builtin_interfaces/msg/Time", "builtin_interfaces/msg/Duration"})
-__all__ = ["BagError", "BagMessage", "BagReader", "RawMessage"]
+
+
+class BagError(ValueError):
+    """A bag cannot be read (or not completely); the message names the file and the problem."""
+
+
+class _Cut(Exception):
+    """A read past the end of the file: the record there is incomplete."""
+
+
+class _WholeReads:
+    """Every byte asked for or :class:`_Cut`: a damaged length is never allocated."""
+
+    def __init__(self, fh: IO[bytes], size: int) -> None:
+        self.fh, self.size = fh, size
+
+    def read(self, n: int = -1) -> bytes:
+        left = self.size - self.fh.tell()
+        if n > left:
+            raise _Cut("file ends inside a record" if left else "file ends between records")
+        return self.fh.read(n)
+
+
+class _Records(StreamReader):
+    """mcap's stream reader, refusing opcodes no MCAP version defines (a damaged record)."""
+
+    def _read_record(self, opcode: int, length: int) -> McapRecord | None:
+        if opcode == 0 or 0x0F < opcode < 0x80:  # 0x80..0xFF are private records, skipped
+            raise McapError(f"invalid record opcode 0x{opcode:02x}")
+        return super()._read_record(opcode, length)
+
+
+class McapFile:
+    """Header, schemas, channels, message counts, log-time range and metadata of one file."""
+
+    def __init__(self, path: Path) -> None:
+        self.path, self.problem = path, cast(str | None, None)
+        self.size = path.stat().st_size
+        if self.size == 0:
+            raise BagError(f"{path}: empty file (0 bytes), not an MCAP bag")
+        self.schemas: dict[int, Schema] = {}
+        self.channels: dict[int, Channel] = {}
+        self.counts: Counter[int] = Counter()  # messages per channel id
+        self.times: tuple[int, int] | None = None  # earliest and latest log time
+        self.metadata: dict[str, dict[str, str]] = {}  # MCAP metadata records, first of a name
+        with self._open() as fh:
+            self.truncated = not self._check_footer(fh)
+        for record in self.records():
+            if isinstance(record, Schema):
+                self.schemas[record.id] = record
+            elif isinstance(record, Channel):
+                self.channels[record.id] = record
+            elif isinstance(record, Message):
+                if record.channel_id not in self.channels:
+                    raise self._error(f"message on unknown channel {record.channel_id}")
+                self.counts[record.channel_id] += 1
+                first, last = self.times or (record.log_time, record.log_time)
+                self.times = (min(first, record.log_time), max(last, record.log_time))
+            elif isinstance(record, Metadata):
+                self.metadata.setdefault(record.name, dict(record.metadata))
+        if self.truncated and self.problem is None:
+            self.problem = "truncated: no valid footer (the writer did not finish the file)"
+
+    def _open(self) -> IO[bytes]:
+        try:
+            return open(self.path, "rb")
+        except OSError as exc:
+            raise self._error(f"cannot open: {exc}") from None
+
+    def _error(self, problem: str) -> BagError:
+        return BagError(f"{self.path}: {problem}")
+
+    def _check_footer(self, fh: IO[bytes]) -> bool:
+        """True for a valid footer. Its summary adds the channels without messages (only the
+        summary holds them); a summary that fails its CRC is noted as a problem."""
+        if self.size < len(MAGIC) + _TAIL:
+            return False
+        end = fh.seek(self.size - _TAIL)
+        tail = fh.read(_TAIL)
+        if tail[-len(MAGIC) :] != MAGIC or tail[:9] != _FOOTER_START:
+            return False
+        summary_start, _summary_offset_start, summary_crc = struct.unpack_from("<QQI", tail, 9)
+        if summary_start == 0:
+            return True
+        if not len(MAGIC) < summary_start <= end:
+            return False
+        fh.seek(summary_start)
+        crc = zlib.crc32(tail[:25], zlib.crc32(fh.read(end - summary_start)))
+        try:
+            fh.seek(0)
+            summary = make_reader(fh).get_summary() if summary_crc in (0, crc) else None
+        except _DAMAGE:
+            summary = None
+        if summary is None:
+            self.problem = "summary section unreadable (corrupt?); read by scanning"
+        else:
+            self.schemas.update(summary.schemas)
+            self.channels.update(summary.channels)
+        return True
+
+    def records(self) -> Iterator[McapRecord]:
+        """Records of the data section in file order, after the header was checked."""
+        with self._open() as fh:
+            magic = fh.read(len(MAGIC))
+            if magic != MAGIC:
+                if MAGIC.startswith(magic):
+                    raise self._error("truncated inside the MCAP magic; nothing recoverable")
+                raise self._error(f"not an MCAP file (starts with {magic[:8]!r})")
+            fh.seek(0)
+            stream = _Records(cast(IO[bytes], _WholeReads(fh, self.size)), validate_crcs=True)
+            records = stream.records  # one generator: each access makes a new one
+            try:
+                header = next(records)
+            except _Cut:
+                raise self._error("truncated inside its MCAP header; nothing recoverable") from None
+            except _DAMAGE as exc:
+                raise self._error(f"corrupt MCAP header: {exc}") from None
+            if not isinstance(header, Header):
+                raise self._error(f"corrupt: first record is a {type(header).__name__}")
+            if header.profile != "ros2":
+                raise self._error(f"not a ROS 2 bag: MCAP profile {header.profile!r}, not 'ros2'")
+            try:
+                for record in records:
+                    if isinstance(record, (DataEnd, Footer)):
+                        return
+                    yield record
+            except _Cut as cut:
+                self._stop(fh.tell(), str(cut))
+            except CRCValidationError as exc:
+                if isinstance(exc.record, DataEnd):
+                    raise self._error("corrupt: data section CRC mismatch") from None
+                self._stop(fh.tell(), f"corrupt record: {exc}")
+            except _DAMAGE as exc:
+                self._stop(fh.tell(), f"corrupt record: {type(exc).__name__}: {exc}")
+
+    def _stop(self, offset: int, problem: str) -> None:
+        if not self.truncated:
+            raise self._error(f"corrupt: {problem} at byte {offset}")
+        self.problem = f"truncated: {problem} (at byte {offset} of {self.size})"
+
+
+def bag_files(path: Path) -> tuple[list[Path], dict[str, Any] | None]:
+    """The .mcap files of a bag (a file, or a directory with or without metadata.yaml) and
+    metadata.yaml's ``rosbag2_bagfile_information``."""
+    if not path.exists():
+        raise BagError(f"{path}: no such file or directory")
+    if not path.is_dir():
+        if not path.is_file():
+            raise BagError(f"{path}: not a regular file")
+        return [path], None
+    meta_path, metadata = path / "metadata.yaml", None
+    if meta_path.is_file():
+        try:
+            metadata = yaml.safe_load(meta_path.read_text(encoding="utf-8"))
+            metadata = cast(dict[str, Any], metadata)["rosbag2_bagfile_information"]
+            files = [path / str(name) for name in metadata["relative_file_paths"]]
+            storage = metadata.get("storage_identifier", "mcap")
+        except (OSError, yaml.YAMLError, KeyError, TypeError) as exc:
+            raise BagError(f"{meta_path}: not a rosbag2 metadata file ({exc})") from None
+        if storage != "mcap":
+            raise BagError(f"{path}: storage is {storage!r}; only 'mcap' bags are supported")
+        missing = [str(f) for f in files if not f.is_file()]
+        if missing:
+            raise BagError(f"{meta_path}: lists missing file(s) {', '.join(missing)}")
+    else:  # a crashed recording has no metadata.yaml yet
+        files = sorted(path.glob("*.mcap"))
+    if not files:
+        raise BagError(f"{path}: a directory without .mcap files, not a bag")
+    return files, metadata
 
 
 class BagMessage(NamedTuple):
@@ -54,10 +238,9 @@ class BagReader:
         self.files, self.metadata = bag_files(self.path)
         self._files = [McapFile(f) for f in self.files]
         self._decoders: dict[tuple[str, bytes], Any] = {}
-        self._fields: dict[str, dict[str, dict[str, Any]]] = {}  # type -> type -> fields
         self._topics: dict[str, str] = {}
         self._qos: dict[str, str] = {}
-        self._counts: dict[str, int] = {}
+        self._counts: Counter[str] = Counter()
         self._schema_text: dict[str, str] = {}
         for mf in self._files:
             for channel in mf.channels.values():
@@ -66,7 +249,7 @@ class BagReader:
                 self._topics[topic] = schema.name
                 self._qos.setdefault(topic, channel.metadata.get("offered_qos_profiles", ""))
                 self._schema_text.setdefault(schema.name, schema.data.decode("utf-8", "replace"))
-                self._counts[topic] = self._counts.get(topic, 0) + mf.counts[channel.id]
+                self._counts[topic] += mf.counts[channel.id]
         self.message_count = sum(self._counts.values())  # all recoverable messages
         self.truncated = any(mf.truncated for mf in self._files)
         self.problems = [f"{mf.path}: {mf.problem}" for mf in self._files if mf.problem]
@@ -109,7 +292,6 @@ class BagReader:
                         f"{path}: schema of {schema.name} lacks the definition of "
                         f"{nested_type(desc)} (field {name} of {type_name})"
                     )
-        self._fields.setdefault(schema.name, {name: dict(f) for name, f in parsed.items()})
         self._decoders[key] = decoder
         return decoder
 
@@ -180,9 +362,10 @@ class BagReader:
 
     def _leaf(self, type_name: str, path: str) -> Any:
         """The field at a dotted path, descending through nested (non-array) messages."""
+        types = parse_schema_text(type_name, self._schema_text[type_name])  # parsed at open
         current, parts = type_name, path.split(".")
         for i, part in enumerate(parts):
-            fields = self._fields[type_name].get(current, {})
+            fields: dict[str, Any] = dict(types.get(current, []))
             if part not in fields:
                 known = ", ".join(fields) or "?"
                 raise BagError(
@@ -200,20 +383,17 @@ class BagReader:
         self._require_topic(topic)
         leaves = {name: self._leaf(self._topics[topic], name) for name in fields}
         columns: dict[str, list[Any]] = {name: [] for name in fields}
+        getters = {name: operator.attrgetter(name) for name in fields}  # dotted paths
         times: list[int] = []
         for record in self.messages([topic]):
             times.append(record.log_time_ns)
             for name, column in columns.items():
-                value = record.msg
-                for part in name.split("."):
-                    value = getattr(value, part)
-                column.append(value)
+                column.append(getters[name](record.msg))
         out: dict[str, np.ndarray] = {"log_time_ns": np.asarray(times, dtype=np.int64)}
         for name, values in columns.items():
             kind, spec = leaves[name]
             if kind == Nodetype.BASE:
                 out[name] = np.asarray(values, dtype=DTYPES[spec[0]])
             else:
-                out[name] = np.empty(len(values), dtype=object)
-                out[name][:] = values
+                out[name] = np.fromiter(values, dtype=object, count=len(values))
         return out

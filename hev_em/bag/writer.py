@@ -49,8 +49,7 @@ class _Topic:
     channel_id: int
     qos_profiles: list[Any]  # version-9 maps, for metadata.yaml
     type_hash: str
-    sequence: int = 0
-    count: int = 0
+    count: int = 0  # messages written, and the last one's sequence
 
 
 class BagWriter:
@@ -158,9 +157,8 @@ class BagWriter:
         serialized_bytes: bytes,
         log_time_ns: int,
         publish_time_ns: int | None = None,
-        sequence: int | None = None,
     ) -> None:
-        """Append one CDR-serialized message; ``sequence`` defaults to a per-topic counter."""
+        """Append one CDR-serialized message; its ``sequence`` counts per topic from 1."""
         log_time_ns = int(log_time_ns)
         if log_time_ns < 0:
             raise ValueError(f"log_time_ns must be >= 0; got {log_time_ns}")
@@ -168,8 +166,7 @@ class BagWriter:
         with self._lock:
             self._check_open()
             info = self._topic(topic)
-            info.sequence = info.sequence + 1 if sequence is None else int(sequence)
-            data, sequence_u32 = bytes(serialized_bytes), info.sequence & 0xFFFFFFFF
+            data, sequence_u32 = bytes(serialized_bytes), (info.count + 1) & 0xFFFFFFFF
             self._mcap.add_message(info.channel_id, log_time_ns, data, publish_ns, sequence_u32)
             info.count += 1
             self.message_count += 1
@@ -184,9 +181,7 @@ class BagWriter:
             ):
                 self.flush()
 
-    def write_dict(
-        self, topic: str, values: Mapping[str, Any], t_ns: int, publish_time_ns: int | None = None
-    ) -> None:
+    def write_dict(self, topic: str, values: Mapping[str, Any], t_ns: int) -> None:
         """Encode ``values`` (nested messages as dicts) with rosbags, no rclpy; append.
 
         Missing fields take their default (0, "", False, empty); an unknown one is a ValueError.
@@ -195,7 +190,7 @@ class BagWriter:
             type_name = self._topic(topic).type_name
             text = schema_text(type_name, full_names=self._msg_full_names)
             data = cdr.encode(typestore(type_name, text), type_name, values, topic)
-            self.write(topic, data, t_ns, publish_time_ns)
+            self.write(topic, data, t_ns)
 
     def flush(self) -> None:
         """Close the open chunk and hand everything written so far to the OS."""
