@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass, fields
 from enum import Enum
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 from rosbags.interfaces import (
@@ -22,6 +22,9 @@ from rosbags.interfaces import (
 )
 from rosbags.rosbag2.errors import ReaderError
 from rosbags.rosbag2.metadata import dump_qos_v9, parse_qos
+
+if TYPE_CHECKING:
+    from rosbags.rosbag2.metadata import QosDict
 
 DURATION_INFINITE_NS = 9_223_372_036_854_775_807  # RMW_DURATION_INFINITE
 _POLICIES: dict[str, type[Enum]] = {
@@ -104,7 +107,7 @@ def qos_profiles_yaml(depth: int = 10, **kwargs: Any) -> str:
     return render_qos_profiles([QosProfile(depth=depth, **kwargs)])
 
 
-def parse_qos_profiles(text: str) -> list[dict[str, Any]]:
+def parse_qos_profiles(text: str) -> list[QosDict]:
     """An ``offered_qos_profiles`` string as version-9 maps (``""`` -> ``[]``); rosbags reads it,
     so integer policies of older bags come back as names. ValueError if it is not such a list."""
     try:
@@ -113,4 +116,4 @@ def parse_qos_profiles(text: str) -> list[dict[str, Any]]:
         raise ValueError(f"offered_qos_profiles is not valid YAML: {exc}") from None
     except (KeyError, TypeError, AttributeError) as exc:
         raise ValueError(f"offered_qos_profiles must be a YAML list of QoS maps ({exc})") from None
-    return [dict(profile) for profile in dump_qos_v9(profiles)]
+    return dump_qos_v9(profiles)

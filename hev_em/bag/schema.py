@@ -29,7 +29,6 @@ DTYPES.update(bool=np.bool_, byte=np.uint8, char=np.int8, string=np.str_, wstrin
 _NAME = r"[A-Za-z][A-Za-z0-9_]*"
 _TYPE_NAME_RE = re.compile(rf"^({_NAME})/(?:({_NAME})/)?({_NAME})$")
 _MSG_DEFS = Path(__file__).resolve().parents[2] / "msg_defs"  # a checkout's own interfaces
-SearchKey = tuple[Path, ...] | None
 
 
 class SchemaError(LookupError):
@@ -66,10 +65,6 @@ def _short_name(type_name: str) -> str:
     return f"{pkg}/{name}"
 
 
-def _key(search_path: Sequence[Path] | None) -> SearchKey:
-    return tuple(Path(p) for p in search_path) if search_path is not None else None
-
-
 def default_search_path() -> list[Path]:
     """Share roots (``<root>/<pkg>/msg/Type.msg``): each ``$AMENT_PREFIX_PATH`` prefix (what the
     ament index searches), then the venv and interpreter prefix, where the ROS wheels install."""
@@ -78,12 +73,12 @@ def default_search_path() -> list[Path]:
     return list(dict.fromkeys(Path(p) / "share" for p in prefixes if p))
 
 
-def find_msg_file(type_name: str, search_path: Sequence[Path] | None = None) -> Path:
+def find_msg_file(type_name: str, search_path: Sequence[Path] = ()) -> Path:
     """Path of the ``.msg`` file of ``type_name``: ``search_path`` (share roots) first, then
     :func:`default_search_path`, then a checkout's ``msg_defs/msg`` for ``hev_em_msgs``."""
     pkg, interface, name = split_type_name(type_name)
-    roots = [*(search_path or ()), *default_search_path()]
-    tried = [root / pkg / interface / f"{name}.msg" for root in roots]
+    roots = [*search_path, *default_search_path()]
+    tried = [Path(root) / pkg / interface / f"{name}.msg" for root in roots]
     if pkg == "hev_em_msgs" and (_MSG_DEFS / "package.xml").is_file():
         tried.append(_MSG_DEFS / interface / f"{name}.msg")
     for path in tried:
@@ -97,7 +92,7 @@ def find_msg_file(type_name: str, search_path: Sequence[Path] | None = None) -> 
 
 
 @functools.lru_cache(maxsize=256)
-def msg_text(type_name: str, search_path: SearchKey = None) -> str:
+def msg_text(type_name: str, search_path: tuple[Path, ...] = ()) -> str:
     """The verbatim ``.msg`` text of one type (comments included)."""
     path = find_msg_file(type_name, search_path)
     try:
@@ -126,21 +121,21 @@ def parse_schema_text(type_name: str, text: str) -> dict[str, Fielddefs]:
     return {name: fields for name, (_, fields) in _types(text, full_type_name(type_name)).items()}
 
 
-def parse_fields(type_name: str, search_path: Sequence[Path] | None = None) -> Fielddefs:
+def parse_fields(type_name: str, search_path: Sequence[Path] = ()) -> Fielddefs:
     """The field definitions of a message type as its local ``.msg`` file has them."""
     name = full_type_name(type_name)
-    return parse_schema_text(name, msg_text(name, _key(search_path)))[name]
+    return parse_schema_text(name, msg_text(name, tuple(search_path)))[name]
 
 
 def schema_text(
-    type_name: str, search_path: Sequence[Path] | None = None, *, full_names: bool = False
+    type_name: str, search_path: Sequence[Path] = (), *, full_names: bool = False
 ) -> str:
     """The complete ``ros2msg`` definition of ``type_name`` (cached), as rosbag2 writes it."""
-    return _schema_text_cached(full_type_name(type_name), _key(search_path), full_names)
+    return _schema_text_cached(full_type_name(type_name), tuple(search_path), full_names)
 
 
 @functools.lru_cache(maxsize=256)
-def _schema_text_cached(type_name: str, search_path: SearchKey, full_names: bool) -> str:
+def _schema_text_cached(type_name: str, search_path: tuple[Path, ...], full_names: bool) -> str:
     seen: set[str] = set()
 
     def append(name: str, depth: int) -> str:
@@ -167,7 +162,7 @@ def typestore(type_name: str, text: str) -> Typestore:
     return store
 
 
-def type_description_hash(type_name: str, search_path: Sequence[Path] | None = None) -> str:
+def type_description_hash(type_name: str, search_path: Sequence[Path] = ()) -> str:
     """The ``RIHS01_...`` type hash (REP 2011, as rosidl generates it), ``""`` if not found.
 
     rosbags computes it from the definition; rosbag2 stores it as channel metadata

@@ -15,11 +15,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
-from types import TracebackType
 from typing import Any
 
 from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
-from rosbags.rosbag2.metadata import Metadata
+from rosbags.rosbag2.metadata import Metadata, TopicMetadata, TopicWithMessageCount
 
 from hev_em.bag import cdr, files
 from hev_em.bag import qos as _qos
@@ -44,12 +43,9 @@ def _compression_type(name: str | None) -> CompressionType:
 
 @dataclass
 class _Topic:
-    name: str
     type_name: str
     channel_id: int
-    qos_profiles: list[Any]  # version-9 maps, for metadata.yaml
-    type_hash: str
-    count: int = 0  # messages written, and the last one's sequence
+    info: TopicWithMessageCount  # metadata.yaml's entry; message_count is the last sequence
 
 
 class BagWriter:
@@ -142,7 +138,15 @@ class BagWriter:
             type_hash = type_description_hash(type_name)
             metadata = {"offered_qos_profiles": qos, "topic_type_hash": type_hash}
             channel_id = self._mcap.register_channel(topic, "cdr", schema_id, metadata)
-            self._topics[topic] = _Topic(topic, type_name, channel_id, profiles, type_hash)
+            entry: TopicMetadata = {
+                "name": topic,
+                "type": type_name,
+                "serialization_format": "cdr",
+                "offered_qos_profiles": profiles,
+                "type_description_hash": type_hash,
+            }
+            info: TopicWithMessageCount = {"topic_metadata": entry, "message_count": 0}
+            self._topics[topic] = _Topic(type_name, channel_id, info)
             return channel_id
 
     def _topic(self, topic: str) -> _Topic:
@@ -166,9 +170,9 @@ class BagWriter:
         with self._lock:
             self._check_open()
             info = self._topic(topic)
-            data, sequence_u32 = bytes(serialized_bytes), (info.count + 1) & 0xFFFFFFFF
-            self._mcap.add_message(info.channel_id, log_time_ns, data, publish_ns, sequence_u32)
-            info.count += 1
+            data, sequence = bytes(serialized_bytes), info.info["message_count"] + 1
+            self._mcap.add_message(info.channel_id, log_time_ns, data, publish_ns, sequence % 2**32)
+            info.info["message_count"] = sequence
             self.message_count += 1
             first, last = self._times or (log_time_ns, log_time_ns)
             self._times = (min(first, log_time_ns), max(last, log_time_ns))
@@ -209,19 +213,7 @@ class BagWriter:
             "duration": {"nanoseconds": end - start},
             "starting_time": {"nanoseconds_since_epoch": start},
             "message_count": self.message_count,
-            "topics_with_message_count": [
-                {
-                    "topic_metadata": {
-                        "name": t.name,
-                        "type": t.type_name,
-                        "serialization_format": "cdr",
-                        "offered_qos_profiles": t.qos_profiles,
-                        "type_description_hash": t.type_hash,
-                    },
-                    "message_count": t.count,
-                }
-                for t in self._topics.values()
-            ],
+            "topics_with_message_count": [t.info for t in self._topics.values()],
             "compression_format": "",
             "compression_mode": "",
             "relative_file_paths": [name],
@@ -268,12 +260,7 @@ class BagWriter:
     def __enter__(self) -> BagWriter:
         return self
 
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
+    def __exit__(self, exc_type: type[BaseException] | None, *_exc: object) -> None:
         """On an exception an atomic writer leaves nothing; a streaming one finishes the file."""
         if exc_type is None or not self._target.atomic:
             self.close()
