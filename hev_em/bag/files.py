@@ -22,10 +22,9 @@ class Target:
     """The final and the temporary paths of one bag file (or bag directory)."""
 
     def __init__(self, mcap_path: Path, bag_dir: Path | None, *, atomic: bool, overwrite: bool):
-        self.mcap_path, self.bag_dir, self.atomic = mcap_path, bag_dir, atomic
-        self.overwrite = overwrite
+        self.mcap_path, self.bag_dir, self.overwrite = mcap_path, bag_dir, overwrite
         self.path = bag_dir if bag_dir is not None else mcap_path
-        self.tmp_dir: Path | None = None
+        self.tmp: Path | None = None  # what finish() renames into place; None when streaming
         if self.path.exists():
             if not overwrite:
                 raise FileExistsError(f"{self.path} exists; pass overwrite=True to replace it")
@@ -33,12 +32,12 @@ class Target:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         parent, prefix = self.path.parent, f".{self.path.name}."
         if atomic and bag_dir is not None:
-            self.tmp_dir = Path(tempfile.mkdtemp(dir=parent, prefix=prefix, suffix=".partial"))
-            self.write_path = self.tmp_dir / mcap_path.name
+            self.tmp = Path(tempfile.mkdtemp(dir=parent, prefix=prefix, suffix=".partial"))
+            self.write_path = self.tmp / mcap_path.name
         elif atomic:
             fd, tmp = tempfile.mkstemp(dir=parent, prefix=prefix, suffix=".partial")
             os.close(fd)
-            self.write_path = Path(tmp)
+            self.tmp = self.write_path = Path(tmp)
         else:
             if self.path.exists():
                 _remove(self.path)
@@ -50,10 +49,9 @@ class Target:
         """Write metadata.yaml (directory mode), then rename the temporary into place."""
         if self.bag_dir is not None:
             (self.write_path.parent / METADATA_FILE).write_text(dump_yaml(metadata), "utf-8")
-        if not self.atomic:
+        src, dst, prefix = self.tmp, self.path, f".{self.path.name}."
+        if src is None:
             return
-        src = self.tmp_dir if self.tmp_dir is not None else self.write_path
-        dst, prefix = self.path, f".{self.path.name}."
         if dst.exists():
             if not self.overwrite:
                 raise FileExistsError(f"{dst} appeared while writing; not replaced")
@@ -67,9 +65,9 @@ class Target:
 
     def discard(self) -> None:
         """Remove the temporary (atomic mode); a streaming target keeps what it holds."""
-        if self.atomic:
+        if self.tmp is not None:
             with contextlib.suppress(OSError):
-                _remove(self.tmp_dir if self.tmp_dir is not None else self.write_path)
+                _remove(self.tmp)
 
 
 def _check_replaceable(target: Path, *, bag_dir: bool) -> None:

@@ -1,8 +1,13 @@
-"""ROS 2 ``ros2msg`` schema text for MCAP, built from the installed ``.msg`` files, no rclpy.
+"""ROS 2 message types for MCAP, from the installed ``.msg`` files, no rclpy: ``ros2msg``
+schema text, and CDR encoding of nested dicts with rosbags' typesys.
 
-The layout is rosbag2's ``LocalMessageDefinitionSource`` (docs/bag_format.md): the type's
-``.msg`` text, then each transitive dependency once, depth first, sorted as the ``.msg`` spells
-it. Definitions are parsed by rosbags (``get_types_from_msg``).
+The schema layout is rosbag2's ``LocalMessageDefinitionSource`` (docs/bag_format.md): the
+type's ``.msg`` text, then each transitive dependency once, depth first, sorted as the ``.msg``
+spells it. Definitions are parsed by rosbags (``get_types_from_msg``), which builds one
+dataclass per type and its serializer, so encoded bytes follow the schema the bag stores. A
+dict is checked against the fields first: an unknown name is an error naming it and the field
+path; a field left out takes its ROS default (0, "", False, empty sequence, a default nested
+message), as a default-constructed rclpy message has.
 """
 
 from __future__ import annotations
@@ -10,14 +15,16 @@ from __future__ import annotations
 import functools
 import os
 import re
+import struct
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from rosbags.interfaces import Nodetype
 from rosbags.interfaces.typing import Fielddefs, Typesdict
+from rosbags.serde import SerdeError
 from rosbags.typesys import Stores, TypesysError, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
@@ -179,3 +186,64 @@ def clear_caches() -> None:
     """Forget cached files and texts (after .msg files changed, e.g. in tests)."""
     for cached in (msg_text, _types, _schema_text_cached):
         cached.cache_clear()
+
+
+def encode(type_name: str, text: str, values: Any, topic: str) -> bytes:
+    """CDR bytes (little endian, with encapsulation header) of ``values`` as a ``type_name``
+    that ``text`` defines; a ValueError naming ``topic`` for values that do not fit (unknown
+    field, type or range)."""
+    store = typestore(type_name, text)
+    try:
+        message = _build(store, type_name, values, type_name)
+        return bytes(store.serialize_cdr(message, type_name, little_endian=True))
+    except (SerdeError, struct.error, TypeError, ValueError, OverflowError, AttributeError) as exc:
+        raise ValueError(f"cannot encode a {type_name} for {topic}: {exc}") from None
+
+
+def _build(store: Typestore, type_name: str, values: Any, where: str) -> Any:
+    """The rosbags message object of ``values``; unknown names fail here with their path."""
+    if not isinstance(values, Mapping):
+        raise ValueError(f"{where}: expected a dict for a {type_name}, got {type(values)}")
+    fields = store.fielddefs[type_name][1]
+    names = [name for name, _desc in fields]
+    unknown = sorted(str(key) for key in set(values) - set(names))
+    if unknown:
+        raise ValueError(
+            f"{where}: {type_name} has no field(s) {', '.join(unknown)}; "
+            f"fields are {', '.join(names)}"
+        )
+    kwargs = {
+        name: _value(store, desc, values.get(name), f"{where}.{name}") for name, desc in fields
+    }
+    return store.types[type_name](**kwargs)
+
+
+def _value(store: Typestore, desc: Any, value: Any, where: str) -> Any:
+    kind, spec = desc
+    if kind == Nodetype.NAME:
+        return _build(store, spec, {} if value is None else value, where)
+    if kind == Nodetype.BASE:
+        return _scalar(spec[0], value)
+    (item_kind, item_spec), size = spec
+    if value is None:
+        value = [] if kind == Nodetype.SEQUENCE else [None] * size
+    if isinstance(value, (Mapping, str, bytes)):
+        raise ValueError(f"{where}: expected a list, got {type(value)}")
+    items = [_value(store, spec[0], v, f"{where}[{i}]") for i, v in enumerate(value)]
+    if item_kind == Nodetype.NAME or item_spec[0] in ("string", "wstring"):
+        return items
+    try:
+        return np.asarray(items, dtype=DTYPES[item_spec[0]])
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise ValueError(f"{where}: {exc}") from None
+
+
+def _scalar(base: str, value: Any) -> Any:
+    """A primitive value as rosbags packs it (``byte`` is signed there, ``char`` unsigned)."""
+    if value is None:
+        return "" if base in ("string", "wstring") else False if base == "bool" else 0
+    if base == "byte" and isinstance(value, int) and 128 <= value <= 255:
+        return value - 256
+    if base == "char" and isinstance(value, int) and -128 <= value < 0:
+        return value + 256
+    return value

@@ -20,9 +20,9 @@ from typing import Any
 from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
 from rosbags.rosbag2.metadata import Metadata, TopicMetadata, TopicWithMessageCount
 
-from hev_em.bag import cdr, files
+from hev_em.bag import files
 from hev_em.bag import qos as _qos
-from hev_em.bag.schema import full_type_name, schema_text, type_description_hash, typestore
+from hev_em.bag.schema import encode, full_type_name, schema_text, type_description_hash
 
 METADATA_VERSION = 9  # rosbag2 bag metadata version of ROS 2 Jazzy
 
@@ -193,7 +193,7 @@ class BagWriter:
         with self._lock:
             type_name = self._topic(topic).type_name
             text = schema_text(type_name, full_names=self._msg_full_names)
-            data = cdr.encode(typestore(type_name, text), type_name, values, topic)
+            data = encode(type_name, text, values, topic)
             self.write(topic, data, t_ns)
 
     def flush(self) -> None:
@@ -262,7 +262,7 @@ class BagWriter:
 
     def __exit__(self, exc_type: type[BaseException] | None, *_exc: object) -> None:
         """On an exception an atomic writer leaves nothing; a streaming one finishes the file."""
-        if exc_type is None or not self._target.atomic:
+        if exc_type is None or self._target.tmp is None:  # no error, or streaming
             self.close()
             return
         with self._lock:
