@@ -20,7 +20,7 @@ from typing import IO, Any, NamedTuple, cast
 import numpy as np
 import yaml
 import zstandard
-from mcap.exceptions import McapError
+from mcap.exceptions import EndOfFile, McapError
 from mcap.reader import make_reader
 from mcap.records import Channel, DataEnd, Footer, Header, McapRecord, Message, Metadata, Schema
 from mcap.stream_reader import CRCValidationError, StreamReader
@@ -42,12 +42,8 @@ class BagError(ValueError):
     """A bag cannot be read (or not completely); the message names the file and the problem."""
 
 
-class _Cut(Exception):
-    """A read past the end of the file: the record there is incomplete."""
-
-
 class _WholeReads:
-    """Every byte asked for or :class:`_Cut`: a damaged length is never allocated."""
+    """Every byte asked for, or mcap's EndOfFile: a damaged length is never allocated."""
 
     def __init__(self, fh: IO[bytes], size: int) -> None:
         self.fh, self.size = fh, size
@@ -55,7 +51,7 @@ class _WholeReads:
     def read(self, n: int = -1) -> bytes:
         left = self.size - self.fh.tell()
         if n > left:
-            raise _Cut("file ends inside a record" if left else "file ends between records")
+            raise EndOfFile("file ends inside a record" if left else "file ends between records")
         return self.fh.read(n)
 
 
@@ -149,7 +145,7 @@ class McapFile:
             records = stream.records  # one generator: each access makes a new one
             try:
                 header = next(records)
-            except _Cut:
+            except EndOfFile:
                 raise self._error("truncated inside its MCAP header; nothing recoverable") from None
             except _DAMAGE as exc:
                 raise self._error(f"corrupt MCAP header: {exc}") from None
@@ -162,7 +158,7 @@ class McapFile:
                     if isinstance(record, (DataEnd, Footer)):
                         return
                     yield record
-            except _Cut as cut:
+            except EndOfFile as cut:
                 self._stop(fh.tell(), str(cut))
             except CRCValidationError as exc:
                 if isinstance(exc.record, DataEnd):

@@ -67,11 +67,6 @@ def full_type_name(type_name: str) -> str:
     return "/".join(split_type_name(type_name))
 
 
-def _short_name(type_name: str) -> str:
-    pkg, _interface, name = split_type_name(type_name)
-    return f"{pkg}/{name}"
-
-
 def default_search_path() -> list[Path]:
     """Share roots (``<root>/<pkg>/msg/Type.msg``): each ``$AMENT_PREFIX_PATH`` prefix (what the
     ament index searches), then the venv and interpreter prefix, where the ROS wheels install."""
@@ -150,11 +145,12 @@ def _schema_text_cached(type_name: str, search_path: tuple[Path, ...], full_name
             raise SchemaError(f"{type_name}: dependency chain deeper than 50 (a cycle?)")
         parts = [msg_text(name, search_path)]
         refs = {ref for _, desc in parse_fields(name, search_path) if (ref := nested_type(desc))}
-        for dep in sorted(refs - seen, key=_short_name):  # rosbag2: a std::set of pkg/Type
+        # rosbag2 sorts them as a std::set of pkg/Type names (refs are full pkg/msg/Type names)
+        for short, dep in sorted((ref.replace("/msg/", "/"), ref) for ref in refs - seen):
             if dep in seen:  # met deeper inside an earlier dependency
                 continue
             seen.add(dep)
-            parts.append(f"\n{DELIMITER}\nMSG: {dep if full_names else _short_name(dep)}\n")
+            parts.append(f"\n{DELIMITER}\nMSG: {dep if full_names else short}\n")
             parts.append(append(dep, depth + 1))
         return "".join(parts)
 

@@ -1,15 +1,19 @@
 """rosbag2-compatible MCAP writer: profile ``ros2``, ``ros2msg`` schemas, ``cdr`` messages.
 
 Built on ``mcap.writer.Writer`` (``mcap_ros2``'s writer leaves out the channel metadata
-``offered_qos_profiles`` that ``ros2 bag play`` needs). Atomic (default): the bag appears
-whole on close. Streaming (``atomic=False``, the logger's crash-recovery mode): chunks go to
-the target as they close, so after a SIGKILL the file reads back up to its last whole chunk.
+``offered_qos_profiles`` that ``ros2 bag play`` needs). Atomic (default): the bag is written
+to a hidden temporary and appears whole, renamed into place, on close. Streaming
+(``atomic=False``, the logger's crash-recovery mode): chunks go to the target as they close,
+so after a SIGKILL the file reads back up to its last whole chunk. ``overwrite=True`` only
+ever replaces a bag, never another file or directory.
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
+import shutil
+import tempfile
 import threading
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -17,14 +21,15 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
+import yaml
 from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
 from rosbags.rosbag2.metadata import Metadata, TopicMetadata, TopicWithMessageCount
 
-from hev_em.bag import files
 from hev_em.bag import qos as _qos
 from hev_em.bag.schema import encode, full_type_name, schema_text, type_description_hash
 
 METADATA_VERSION = 9  # rosbag2 bag metadata version of ROS 2 Jazzy
+METADATA_FILE = "metadata.yaml"
 
 
 def _library() -> str:
@@ -85,7 +90,7 @@ class BagWriter:
         self._chunk_first_ns = 0  # log time of the open chunk's first message
         self._chunk_messages = 0
         self._custom_data: dict[str, str] = {}  # metadata.yaml's custom_data, from add_metadata
-        self._target = files.Target(Path(path), _bag_dir, atomic=atomic, overwrite=overwrite)
+        self._target = Target(Path(path), _bag_dir, atomic=atomic, overwrite=overwrite)
         self.path = self._target.path  # the bag directory or the .mcap file
         self._stream = open(self._target.write_path, "wb")  # noqa: SIM115 - closed in close()
         try:
@@ -237,7 +242,7 @@ class BagWriter:
             self.closed = True
             try:
                 info = self._metadata()
-                serialized = files.dump_yaml(info)
+                serialized = dump_yaml(info)
                 self._mcap.add_metadata(
                     "rosbag2", {"serialized_metadata": serialized, "ROS_DISTRO": "jazzy"}
                 )
@@ -278,3 +283,97 @@ class BagWriter:
             self._mcap.add_metadata(name, {str(k): str(v) for k, v in data.items()})
             self._custom_data.update({f"{name}.{k}": str(v) for k, v in data.items()})
             self._stream.flush()
+
+
+class Target:
+    """The final and the temporary paths of one bag file (or bag directory)."""
+
+    def __init__(self, mcap_path: Path, bag_dir: Path | None, *, atomic: bool, overwrite: bool):
+        self.mcap_path, self.bag_dir, self.overwrite = mcap_path, bag_dir, overwrite
+        self.path = bag_dir if bag_dir is not None else mcap_path
+        self.tmp: Path | None = None  # what finish() renames into place; None when streaming
+        if self.path.exists():
+            if not overwrite:
+                raise FileExistsError(f"{self.path} exists; pass overwrite=True to replace it")
+            _check_replaceable(self.path, bag_dir=bag_dir is not None)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        parent, prefix = self.path.parent, f".{self.path.name}."
+        if atomic and bag_dir is not None:
+            self.tmp = Path(tempfile.mkdtemp(dir=parent, prefix=prefix, suffix=".partial"))
+            self.write_path = self.tmp / mcap_path.name
+        elif atomic:
+            fd, tmp = tempfile.mkstemp(dir=parent, prefix=prefix, suffix=".partial")
+            os.close(fd)
+            self.tmp = self.write_path = Path(tmp)
+        else:
+            if self.path.exists():
+                _remove(self.path)
+            if bag_dir is not None:
+                bag_dir.mkdir(parents=True)
+            self.write_path = mcap_path
+
+    def finish(self, metadata: dict[str, Any]) -> None:
+        """Write metadata.yaml (directory mode), then rename the temporary into place."""
+        if self.bag_dir is not None:
+            (self.write_path.parent / METADATA_FILE).write_text(dump_yaml(metadata), "utf-8")
+        src, dst, prefix = self.tmp, self.path, f".{self.path.name}."
+        if src is None:
+            return
+        if dst.exists():
+            if not self.overwrite:
+                raise FileExistsError(f"{dst} appeared while writing; not replaced")
+            if dst.is_dir() and not dst.is_symlink():
+                trash = Path(tempfile.mkdtemp(dir=dst.parent, prefix=prefix, suffix=".old"))
+                os.replace(dst, trash / dst.name)
+                os.replace(src, dst)
+                shutil.rmtree(trash, ignore_errors=True)
+                return
+        os.replace(src, dst)
+
+    def discard(self) -> None:
+        """Remove the temporary (atomic mode); a streaming target keeps what it holds."""
+        if self.tmp is not None:
+            with contextlib.suppress(OSError):
+                _remove(self.tmp)
+
+
+def _check_replaceable(target: Path, *, bag_dir: bool) -> None:
+    """overwrite=True replaces a bag, never anything else: not a directory with a .mcap file,
+    not a file with a bag directory, not a directory that holds more than a bag."""
+    if target.is_symlink():
+        return  # the link itself is replaced, not what it points to
+    if not bag_dir:
+        if target.is_dir():
+            raise IsADirectoryError(f"{target} is a directory, not a bag file: not replaced")
+        return
+    if not target.is_dir():
+        raise NotADirectoryError(f"{target} is not a bag directory: not replaced")
+    others = sorted(
+        p.name
+        for p in target.iterdir()
+        if not (p.is_file() and (p.suffix == ".mcap" or p.name == METADATA_FILE))
+    )
+    if others:
+        shown = ", ".join(others[:3]) + (", ..." if len(others) > 3 else "")
+        raise FileExistsError(f"{target} holds more than a bag ({shown}): not replaced")
+
+
+def _remove(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    else:
+        path.unlink()
+
+
+class _IndentedDumper(yaml.SafeDumper):
+    """Indents lists under their key, as yaml-cpp (rosbag2) does."""
+
+    def increase_indent(self, flow: bool = False, indentless: bool = False) -> None:
+        super().increase_indent(flow, False)
+
+
+def dump_yaml(data: Any) -> str:
+    """Block-style YAML in the given key order, lists indented: rosbag2's metadata layout."""
+    return yaml.dump(
+        data, Dumper=_IndentedDumper, sort_keys=False, default_flow_style=False, width=1 << 20
+    )
