@@ -13,7 +13,7 @@ import operator
 import struct
 import zlib
 from collections import Counter
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import IO, Any, NamedTuple, cast
 
@@ -73,6 +73,7 @@ class McapFile:
         if self.size == 0:
             raise BagError(f"{path}: empty file (0 bytes), not an MCAP bag")
         self.schemas: dict[int, Schema] = {}
+        self.decoders = DecoderFactory()  # mcap_ros2's, one decoder per schema id
         self.channels: dict[int, Channel] = {}
         self.counts: Counter[int] = Counter()  # messages per channel id
         self.times: tuple[int, int] | None = None  # earliest and latest log time
@@ -233,7 +234,6 @@ class BagReader:
         self.path = Path(path)
         self.files, self.metadata = bag_files(self.path)
         self._files = [McapFile(f) for f in self.files]
-        self._decoders: dict[tuple[str, bytes], Any] = {}
         self._topics: dict[str, str] = {}
         self._qos: dict[str, str] = {}
         self._counts: Counter[str] = Counter()
@@ -266,30 +266,26 @@ class BagReader:
         elif self._topics.get(channel.topic, schema.name) != schema.name:
             problem = f"type {schema.name} here, {self._topics[channel.topic]} in an earlier file"
         else:
-            self._decoder(mf.path, schema)  # parse now: a bad schema fails at open
+            self._parse(mf, schema)  # parse now: a bad schema fails at open
             return schema
         raise BagError(f"{where}: {problem}")
 
-    def _decoder(self, path: Path, schema: Schema) -> Any:
-        """mcap_ros2's decoder of a schema, made once. Its fields are parsed with it: every
-        nested type must be defined in the schema, since mcap_ros2 would only fail decoding."""
-        key = (schema.name, schema.data)
-        if key in self._decoders:
-            return self._decoders[key]
+    def _parse(self, mf: McapFile, schema: Schema) -> None:
+        """Make mcap_ros2's decoder of a schema (its factory keeps one per schema id of a file)
+        and parse the schema with rosbags: every nested type must be defined in it, since
+        mcap_ros2 would only fail decoding."""
         try:
             parsed = parse_schema_text(schema.name, schema.data.decode("utf-8", "replace"))
-            decoder = DecoderFactory().decoder_for("cdr", schema)  # a ros2msg schema: not None
+            mf.decoders.decoder_for("cdr", schema)
         except Exception as exc:  # SchemaError; the vendored rosidl parser raises many types
-            raise BagError(f"{path}: schema of {schema.name} cannot be parsed: {exc}") from None
+            raise BagError(f"{mf.path}: schema of {schema.name} cannot be parsed: {exc}") from None
         for type_name, fields in parsed.items():
             for name, desc in fields:
                 if nested_type(desc) not in {None, *parsed, *_BUILTIN_TYPES}:
                     raise BagError(
-                        f"{path}: schema of {schema.name} lacks the definition of "
+                        f"{mf.path}: schema of {schema.name} lacks the definition of "
                         f"{nested_type(desc)} (field {name} of {type_name})"
                     )
-        self._decoders[key] = decoder
-        return decoder
 
     def topics(self) -> dict[str, str]:
         """Topic -> message type name (``pkg/msg/Type``)."""
@@ -343,8 +339,9 @@ class BagReader:
         """(topic, type, log_time_ns, decoded message) in file order."""
         for mf, channel, msg in self._iter(topics):
             schema = mf.schemas[channel.schema_id]
+            decode = cast(Callable[[bytes], Any], mf.decoders.decoder_for("cdr", schema))
             try:
-                decoded = self._decoder(mf.path, schema)(msg.data)
+                decoded = decode(msg.data)
             except Exception as exc:  # struct.error, IndexError, UnicodeDecodeError, ...
                 raise BagError(
                     f"{mf.path}: a {schema.name} message on {channel.topic} at t={msg.log_time} "
