@@ -112,8 +112,6 @@ def parse_qos_profiles(text: str) -> list[QosDict]:
     so integer policies of older bags come back as names. ValueError if it is not such a list."""
     try:
         profiles = parse_qos(text) if text.strip() else []
-    except ReaderError as exc:
-        raise ValueError(f"offered_qos_profiles is not valid YAML: {exc}") from None
-    except (KeyError, TypeError, AttributeError) as exc:
+    except (ReaderError, KeyError, TypeError, AttributeError) as exc:  # not YAML, or no such list
         raise ValueError(f"offered_qos_profiles must be a YAML list of QoS maps ({exc})") from None
     return dump_qos_v9(profiles)

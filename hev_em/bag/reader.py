@@ -250,8 +250,7 @@ class BagReader:
         self.truncated = any(mf.truncated for mf in self._files)
         self.problems = [f"{mf.path}: {mf.problem}" for mf in self._files if mf.problem]
         times = [t for mf in self._files for t in mf.times or ()]
-        self.start_time_ns = min(times) if times else None
-        self.end_time_ns = max(times) if times else None
+        self.start_time_ns, self.end_time_ns = min(times, default=None), max(times, default=None)
 
     def _check_channel(self, mf: McapFile, channel: Channel) -> Schema:
         """The channel's schema, if it is ros2msg, parses, is complete and keeps the topic type."""

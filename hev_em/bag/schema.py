@@ -51,20 +51,15 @@ def nested_type(desc: Any) -> str | None:
     return spec if kind == Nodetype.NAME else None
 
 
-def split_type_name(type_name: str) -> tuple[str, str, str]:
-    """``"pkg/msg/Type"`` or ``"pkg/Type"`` -> ``("pkg", "msg", "Type")``."""
+def full_type_name(type_name: str) -> str:
+    """The canonical spelling ``pkg/msg/Type`` of ``"pkg/msg/Type"`` or ``"pkg/Type"``."""
     match = _TYPE_NAME_RE.match(type_name.strip())
     if match is None:
         raise SchemaError(
             f"not a ROS message type name: {type_name!r} (expected 'pkg/msg/Type' or 'pkg/Type')"
         )
     pkg, interface, name = match.groups()
-    return pkg, interface or "msg", name
-
-
-def full_type_name(type_name: str) -> str:
-    """The canonical ``pkg/msg/Type`` spelling of a type name."""
-    return "/".join(split_type_name(type_name))
+    return f"{pkg}/{interface or 'msg'}/{name}"
 
 
 def default_search_path() -> list[Path]:
@@ -78,7 +73,7 @@ def default_search_path() -> list[Path]:
 def find_msg_file(type_name: str, search_path: Sequence[Path] = ()) -> Path:
     """Path of the ``.msg`` file of ``type_name``: ``search_path`` (share roots) first, then
     :func:`default_search_path`, then a checkout's ``msg_defs/msg`` for ``hev_em_msgs``."""
-    pkg, interface, name = split_type_name(type_name)
+    pkg, interface, name = full_type_name(type_name).split("/")
     roots = [*search_path, *default_search_path()]
     tried = [Path(root) / pkg / interface / f"{name}.msg" for root in roots]
     if pkg == "hev_em_msgs" and (_MSG_DEFS / "package.xml").is_file():
@@ -138,11 +133,9 @@ def schema_text(
 
 @functools.lru_cache(maxsize=256)
 def _schema_text_cached(type_name: str, search_path: tuple[Path, ...], full_names: bool) -> str:
-    seen: set[str] = set()
+    seen: set[str] = set()  # each type is appended once, so a cycle of types ends too
 
-    def append(name: str, depth: int) -> str:
-        if depth > 50:
-            raise SchemaError(f"{type_name}: dependency chain deeper than 50 (a cycle?)")
+    def append(name: str) -> str:
         parts = [msg_text(name, search_path)]
         refs = {ref for _, desc in parse_fields(name, search_path) if (ref := nested_type(desc))}
         # rosbag2 sorts them as a std::set of pkg/Type names (refs are full pkg/msg/Type names)
@@ -151,10 +144,10 @@ def _schema_text_cached(type_name: str, search_path: tuple[Path, ...], full_name
                 continue
             seen.add(dep)
             parts.append(f"\n{DELIMITER}\nMSG: {dep if full_names else short}\n")
-            parts.append(append(dep, depth + 1))
+            parts.append(append(dep))
         return "".join(parts)
 
-    return append(type_name, 0)
+    return append(type_name)
 
 
 @functools.lru_cache(maxsize=64)

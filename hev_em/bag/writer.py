@@ -32,18 +32,10 @@ METADATA_VERSION = 9  # rosbag2 bag metadata version of ROS 2 Jazzy
 METADATA_FILE = "metadata.yaml"
 
 
-def _library() -> str:
-    try:
-        return f"hev_em/{version('hev_em')} ({LIBRARY_IDENTIFIER})"
-    except PackageNotFoundError:  # a checkout that was not installed
-        return f"hev_em/unknown ({LIBRARY_IDENTIFIER})"
-
-
-def _compression_type(name: str | None) -> CompressionType:
-    try:
-        return CompressionType[(name or "none").upper()]  # zstandard and lz4 are requirements
-    except KeyError:
-        raise ValueError(f"compression must be one of zstd, lz4, none; got {name!r}") from None
+try:
+    _LIBRARY = f"hev_em/{version('hev_em')} ({LIBRARY_IDENTIFIER})"
+except PackageNotFoundError:  # a checkout that was not installed
+    _LIBRARY = f"hev_em/unknown ({LIBRARY_IDENTIFIER})"
 
 
 @dataclass
@@ -78,7 +70,10 @@ class BagWriter:
     ) -> None:
         if chunk_duration_ns <= 0 or chunk_max_messages <= 0 or chunk_size_bytes <= 0:
             raise ValueError("chunk_duration_ns, chunk_max_messages, chunk_size_bytes must be > 0")
-        compression_type = _compression_type(compression)
+        try:
+            compression_type = CompressionType[(compression or "none").upper()]  # zstd, lz4, none
+        except KeyError:
+            raise ValueError(f"compression must be zstd, lz4 or none: {compression!r}") from None
         self._msg_full_names = msg_full_names
         self._chunk_duration_ns, self._chunk_max_messages = chunk_duration_ns, chunk_max_messages
         self._lock = threading.RLock()
@@ -101,7 +96,7 @@ class BagWriter:
                 enable_crcs=True,
                 enable_data_crcs=True,
             )
-            self._mcap.start(profile="ros2", library=_library())
+            self._mcap.start(profile="ros2", library=_LIBRARY)
             self._stream.flush()
         except BaseException:
             self._discard()
@@ -254,9 +249,13 @@ class BagWriter:
                 raise
 
     def _discard(self) -> None:
+        """Close the stream and remove the temporary (atomic mode); a streaming bag keeps what
+        it holds."""
         with contextlib.suppress(Exception):
             self._stream.close()
-        self._target.discard()
+        if self._target.tmp is not None:
+            with contextlib.suppress(OSError):
+                _remove(self._target.tmp)
 
     def _check_open(self) -> None:
         if self.closed:
@@ -329,12 +328,6 @@ class Target:
                 shutil.rmtree(trash, ignore_errors=True)
                 return
         os.replace(src, dst)
-
-    def discard(self) -> None:
-        """Remove the temporary (atomic mode); a streaming target keeps what it holds."""
-        if self.tmp is not None:
-            with contextlib.suppress(OSError):
-                _remove(self.tmp)
 
 
 def _check_replaceable(target: Path, *, bag_dir: bool) -> None:
