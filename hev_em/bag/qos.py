@@ -36,7 +36,12 @@ _POLICIES: dict[str, type[Enum]] = {
 _DURATIONS = ("deadline_ns", "lifespan_ns", "liveliness_lease_duration_ns")
 
 
-def _policy(key: str, value: str) -> Any:
+def _rosbags(key: str, value: Any) -> Any:
+    """A field's value as rosbags' ``Qos`` holds it: policies as enums, durations as QosTime."""
+    if key in _DURATIONS:
+        return QosTime(*divmod(value, 1_000_000_000))
+    if key not in _POLICIES:
+        return value
     enum = _POLICIES[key]
     member = enum.__members__.get(value.upper()) if value == value.lower() else None
     if member is None:
@@ -69,15 +74,7 @@ class QosProfile:
 
     def to_qos(self) -> Qos:
         """The profile as rosbags' ``Qos`` (its fields in this class's order)."""
-        values: list[Any] = []
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if f.name in _POLICIES:
-                value = _policy(f.name, value)
-            elif f.name in _DURATIONS:
-                value = QosTime(value // 1_000_000_000, value % 1_000_000_000)
-            values.append(value)
-        return Qos(*values)
+        return Qos(*(_rosbags(f.name, getattr(self, f.name)) for f in fields(self)))
 
     @classmethod
     def from_rclpy(cls, profile: Any) -> QosProfile:

@@ -1,13 +1,5 @@
-"""ROS 2 message types for MCAP, from the installed ``.msg`` files, no rclpy: ``ros2msg``
-schema text, and CDR encoding of nested dicts with rosbags' typesys.
-
-The schema layout is rosbag2's ``LocalMessageDefinitionSource`` (docs/bag_format.md): the
-type's ``.msg`` text, then each transitive dependency once, depth first, sorted as the ``.msg``
-spells it. Definitions are parsed by rosbags (``get_types_from_msg``), which builds one
-dataclass per type and its serializer, so encoded bytes follow the schema the bag stores. A
-dict is checked against the fields first: an unknown name is an error naming it and the field
-path; a field left out takes its ROS default (0, "", False, empty sequence, a default nested
-message), as a default-constructed rclpy message has.
+"""ROS 2 message types for MCAP from the installed ``.msg`` files, no rclpy: ``ros2msg``
+schema text, field definitions and CDR encoding, parsed and built by rosbags' typesys.
 """
 
 from __future__ import annotations
@@ -127,7 +119,9 @@ def parse_fields(type_name: str, search_path: Sequence[Path] = ()) -> Fielddefs:
 def schema_text(
     type_name: str, search_path: Sequence[Path] = (), *, full_names: bool = False
 ) -> str:
-    """The complete ``ros2msg`` definition of ``type_name`` (cached), as rosbag2 writes it."""
+    """The complete ``ros2msg`` definition of ``type_name`` (cached), as rosbag2's
+    ``LocalMessageDefinitionSource`` writes it (docs/bag_format.md): the type's ``.msg`` text,
+    then each transitive dependency once, depth first, sorted as the ``.msg`` spells it."""
     return _schema_text_cached(full_type_name(type_name), tuple(search_path), full_names)
 
 
@@ -179,8 +173,11 @@ def clear_caches() -> None:
 
 def encode(type_name: str, text: str, values: Any, topic: str) -> bytes:
     """CDR bytes (little endian, with encapsulation header) of ``values`` as a ``type_name``
-    that ``text`` defines; a ValueError naming ``topic`` for values that do not fit (unknown
-    field, type or range)."""
+    that ``text`` defines, by rosbags' dataclass and serializer of that definition, so the bytes
+    follow the schema the bag stores. An unknown name, a wrong type or a value out of range is
+    a ValueError naming ``topic`` and the field path; a field left out takes its ROS default (0,
+    "", False, empty sequence, a default nested message), as a default-constructed rclpy
+    message has."""
     store = typestore(type_name, text)
     try:
         message = _build(store, type_name, values, type_name)

@@ -1,11 +1,6 @@
-"""rosbag2-compatible MCAP writer: profile ``ros2``, ``ros2msg`` schemas, ``cdr`` messages.
-
-Built on ``mcap.writer.Writer`` (``mcap_ros2``'s writer leaves out the channel metadata
-``offered_qos_profiles`` that ``ros2 bag play`` needs). Atomic (default): the bag is written
-to a hidden temporary and appears whole, renamed into place, on close. Streaming
-(``atomic=False``, the logger's crash-recovery mode): chunks go to the target as they close,
-so after a SIGKILL the file reads back up to its last whole chunk. ``overwrite=True`` only
-ever replaces a bag, never another file or directory.
+"""rosbag2-compatible MCAP writer (profile ``ros2``, ``ros2msg`` schemas, ``cdr`` messages) on
+``mcap.writer.Writer``: ``mcap_ros2``'s writer leaves out the channel metadata
+``offered_qos_profiles`` that ``ros2 bag play`` needs.
 """
 
 from __future__ import annotations
@@ -48,11 +43,14 @@ class _Topic:
 class BagWriter:
     """Writes one rosbag2-compatible MCAP file (or bag directory, see :meth:`open_dir`).
 
-    A chunk closes at ``chunk_duration_ns`` of log time, ``chunk_max_messages`` or
-    ``chunk_size_bytes``, whichever comes first, and is flushed to the OS, so a killed
-    streaming writer loses at most about ``chunk_duration_ns`` of messages.
-    ``msg_full_names=False`` writes schema lines ``MSG: pkg/Type`` as rosbag2's C++ writer does
-    (docs/bag_format.md); readers take both.
+    Atomic (default): the bag is written to a hidden temporary and renamed into place, whole,
+    on close. Streaming (``atomic=False``, the logger's crash-recovery mode): the target itself
+    is written, so after a SIGKILL it reads back up to its last whole chunk. A chunk closes at
+    ``chunk_duration_ns`` of log time, ``chunk_max_messages`` or ``chunk_size_bytes``,
+    whichever comes first, and is flushed to the OS, so a killed streaming writer loses at
+    most about ``chunk_duration_ns`` of messages. ``overwrite=True`` only ever replaces a bag,
+    never another file or directory. ``msg_full_names=False`` writes schema lines
+    ``MSG: pkg/Type`` as rosbag2's C++ writer does (docs/bag_format.md); readers take both.
     """
 
     def __init__(
