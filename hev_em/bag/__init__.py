@@ -1,7 +1,5 @@
-"""rosbag2-compatible MCAP bags: schemas, a writer and a reader, without importing rclpy.
-
-Profile ``ros2``, ``ros2msg`` schemas with their dependency definitions, ``cdr`` messages,
-channel metadata ``offered_qos_profiles``, and a rosbag2 ``metadata.yaml`` for bag directories.
+"""rosbag2-compatible MCAP bags (docs/bag_format.md): ``ros2msg`` schemas with their
+dependency definitions, a writer and a reader, without importing rclpy.
 """
 
 from hev_em.bag.qos import QosProfile, parse_qos_profiles, qos_profiles_yaml, render_qos_profiles

@@ -12,14 +12,7 @@ from enum import Enum
 from typing import TYPE_CHECKING, Any
 
 import yaml
-from rosbags.interfaces import (
-    Qos,
-    QosDurability,
-    QosHistory,
-    QosLiveliness,
-    QosReliability,
-    QosTime,
-)
+from rosbags import interfaces
 from rosbags.rosbag2.errors import ReaderError
 from rosbags.rosbag2.metadata import dump_qos_v9, parse_qos
 
@@ -28,10 +21,10 @@ if TYPE_CHECKING:
 
 DURATION_INFINITE_NS = 9_223_372_036_854_775_807  # RMW_DURATION_INFINITE
 _POLICIES: dict[str, type[Enum]] = {
-    "history": QosHistory,
-    "reliability": QosReliability,
-    "durability": QosDurability,
-    "liveliness": QosLiveliness,
+    "history": interfaces.QosHistory,
+    "reliability": interfaces.QosReliability,
+    "durability": interfaces.QosDurability,
+    "liveliness": interfaces.QosLiveliness,
 }
 _DURATIONS = ("deadline_ns", "lifespan_ns", "liveliness_lease_duration_ns")
 
@@ -39,7 +32,9 @@ _DURATIONS = ("deadline_ns", "lifespan_ns", "liveliness_lease_duration_ns")
 def _rosbags(key: str, value: Any) -> Any:
     """A field's value as rosbags' ``Qos`` holds it: policies as enums, durations as QosTime."""
     if key in _DURATIONS:
-        return QosTime(*divmod(value, 1_000_000_000))
+        if not 0 <= value <= DURATION_INFINITE_NS:
+            raise ValueError(f"QoS {key} must be in 0..{DURATION_INFINITE_NS}")
+        return interfaces.QosTime(*divmod(value, 1_000_000_000))
     if key not in _POLICIES:
         return value
     enum = _POLICIES[key]
@@ -65,16 +60,13 @@ class QosProfile:
     avoid_ros_namespace_conventions: bool = False
 
     def __post_init__(self) -> None:
-        self.to_qos()  # the policies must be rosbags' (rmw's) names
         if self.depth < 0:
             raise ValueError(f"QoS depth must be >= 0; got {self.depth}")
-        for key in _DURATIONS:
-            if not 0 <= getattr(self, key) <= DURATION_INFINITE_NS:
-                raise ValueError(f"QoS {key} must be in 0..{DURATION_INFINITE_NS}")
+        self.to_qos()  # the policies must be rosbags' (rmw's) names, the durations in range
 
-    def to_qos(self) -> Qos:
+    def to_qos(self) -> interfaces.Qos:
         """The profile as rosbags' ``Qos`` (its fields in this class's order)."""
-        return Qos(*(_rosbags(f.name, getattr(self, f.name)) for f in fields(self)))
+        return interfaces.Qos(*(_rosbags(f.name, getattr(self, f.name)) for f in fields(self)))
 
     @classmethod
     def from_rclpy(cls, profile: Any) -> QosProfile:
@@ -86,8 +78,7 @@ class QosProfile:
                 value = str(getattr(value, "name", value)).lower()
             elif f.name in _DURATIONS:
                 value = min(max(int(getattr(value, "nanoseconds", value)), 0), DURATION_INFINITE_NS)
-            kwargs[f.name] = int(value) if f.name == "depth" else value
-        kwargs["avoid_ros_namespace_conventions"] = bool(kwargs["avoid_ros_namespace_conventions"])
+            kwargs[f.name] = value  # depth: int, avoid_ros_namespace_conventions: bool in rclpy
         return cls(**kwargs)
 
 

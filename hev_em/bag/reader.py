@@ -1,10 +1,5 @@
-"""Read rosbag2 MCAP bags (a ``.mcap`` file or a bag directory), including crashed recordings.
-
-Each file is walked once at open through mcap's ``StreamReader(validate_crcs=True)``. A file
-without a valid footer (a recorder killed with SIGKILL) is read up to its first cut or damaged
-record, so every complete chunk is recovered; in a file with a valid footer the same stop is
-corruption, a :class:`BagError` naming file and byte. Messages decode with ``mcap_ros2``'s
-decoder factory, and field types come from the schema the bag stores.
+"""Read rosbag2 MCAP bags (a ``.mcap`` file or a bag directory), including crashed recordings,
+through mcap's ``StreamReader(validate_crcs=True)``; messages decode with ``mcap_ros2``.
 """
 
 from __future__ import annotations
@@ -65,7 +60,10 @@ class _Records(StreamReader):
 
 
 class McapFile:
-    """Header, schemas, channels, message counts, log-time range and metadata of one file."""
+    """Header, schemas, channels, message counts, log-time range and metadata of one file,
+    walked once at open. A file without a valid footer (a recorder killed with SIGKILL) is read
+    up to its first cut or damaged record, so every complete chunk is recovered; in a file with
+    a valid footer the same stop is corruption, a :class:`BagError` naming file and byte."""
 
     def __init__(self, path: Path) -> None:
         self.path, self.problem = path, cast(str | None, None)
@@ -161,11 +159,9 @@ class McapFile:
                     yield record
             except EndOfFile as cut:
                 self._stop(fh.tell(), str(cut))
-            except CRCValidationError as exc:
-                if isinstance(exc.record, DataEnd):
-                    raise self._error("corrupt: data section CRC mismatch") from None
-                self._stop(fh.tell(), f"corrupt record: {exc}")
             except _DAMAGE as exc:
+                if isinstance(exc, CRCValidationError) and isinstance(exc.record, DataEnd):
+                    raise self._error("corrupt: data section CRC mismatch") from None
                 self._stop(fh.tell(), f"corrupt record: {type(exc).__name__}: {exc}")
 
     def _stop(self, offset: int, problem: str) -> None:
@@ -254,7 +250,6 @@ class BagReader:
 
     def _check_channel(self, mf: McapFile, channel: Channel) -> Schema:
         """The channel's schema, if it is ros2msg, parses, is complete and keeps the topic type."""
-        where = f"{mf.path}: topic {channel.topic}"
         schema = mf.schemas.get(channel.schema_id)
         if channel.message_encoding != "cdr":
             problem = f"message encoding {channel.message_encoding!r}, expected 'cdr'"
@@ -267,7 +262,7 @@ class BagReader:
         else:
             self._parse(mf, schema)  # parse now: a bad schema fails at open
             return schema
-        raise BagError(f"{where}: {problem}")
+        raise BagError(f"{mf.path}: topic {channel.topic}: {problem}")
 
     def _parse(self, mf: McapFile, schema: Schema) -> None:
         """Make mcap_ros2's decoder of a schema (its factory keeps one per schema id of a file)

@@ -154,11 +154,7 @@ class BagWriter:
         return info
 
     def write(
-        self,
-        topic: str,
-        serialized_bytes: bytes,
-        log_time_ns: int,
-        publish_time_ns: int | None = None,
+        self, topic: str, data: bytes, log_time_ns: int, publish_time_ns: int | None = None
     ) -> None:
         """Append one CDR-serialized message; its ``sequence`` counts per topic from 1."""
         log_time_ns = int(log_time_ns)
@@ -168,7 +164,7 @@ class BagWriter:
         with self._lock:
             self._check_open()
             info = self._topic(topic)
-            data, sequence = bytes(serialized_bytes), info.info["message_count"] + 1
+            data, sequence = bytes(data), info.info["message_count"] + 1
             self._mcap.add_message(info.channel_id, log_time_ns, data, publish_ns, sequence % 2**32)
             info.info["message_count"] = sequence
             self.message_count += 1
@@ -235,10 +231,8 @@ class BagWriter:
             self.closed = True
             try:
                 info = self._metadata()
-                serialized = dump_yaml(info)
-                self._mcap.add_metadata(
-                    "rosbag2", {"serialized_metadata": serialized, "ROS_DISTRO": "jazzy"}
-                )
+                rosbag2 = {"serialized_metadata": dump_yaml(info), "ROS_DISTRO": "jazzy"}
+                self._mcap.add_metadata("rosbag2", rosbag2)
                 self._mcap.finish()
                 self._stream.close()
                 self._target.finish({"rosbag2_bagfile_information": info})
