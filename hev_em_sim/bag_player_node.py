@@ -166,7 +166,7 @@ class BagPlayerNode(Node):
         except BagError as exc:
             raise NodeConfigError(f"parameter 'path': {exc}") from None
         raw.sort(key=lambda m: m.log_time_ns)  # stable: same-time messages keep file order
-        self._messages = [(channels[m.topic], m.log_time_ns, m.data) for m in raw]
+        self._messages = [(channels[m.topic], m.log_time_ns, m.msg) for m in raw]
         self._pubs = {
             t: self.create_publisher(
                 _message_class(available[c]), t, _qos_for(t, reader.qos_profiles(c))

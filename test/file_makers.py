@@ -48,7 +48,7 @@ def copy_bag(
             writer.add_topic(topic, type_name, reader.qos_profiles(topic))
         if edit is None:
             for raw in reader.raw_messages():
-                writer.write(raw.topic, raw.data, raw.log_time_ns)
+                writer.write(raw.topic, raw.msg, raw.log_time_ns)
         else:
             for m in reader.messages():
                 writer.write_dict(m.topic, edit(m.topic, as_dict(m.msg)), m.log_time_ns)

@@ -85,8 +85,7 @@ class QosProfile:
 def render_qos_profiles(profiles: Iterable[QosProfile]) -> str:
     """The ``offered_qos_profiles`` string as yaml-cpp writes it (``[]`` if empty, no final
     newline)."""
-    maps = dump_qos_v9([profile.to_qos() for profile in profiles])
-    return yaml.safe_dump(maps, sort_keys=False).rstrip("\n")
+    return yaml.safe_dump(dump_qos_v9([p.to_qos() for p in profiles]), sort_keys=False).rstrip("\n")
 
 
 def qos_profiles_yaml(depth: int = 10, **kwargs: Any) -> str:

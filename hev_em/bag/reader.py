@@ -201,21 +201,13 @@ def bag_files(path: Path) -> tuple[list[Path], dict[str, Any] | None]:
 
 
 class BagMessage(NamedTuple):
-    """One decoded message: ``msg`` has attribute access (mcap_ros2's decoded object)."""
+    """One message; ``msg`` is mcap_ros2's decoded object (attribute access) from messages(),
+    the CDR bytes from raw_messages() (e.g. for replay with a raw publisher)."""
 
     topic: str
     type_name: str
     log_time_ns: int
     msg: Any
-
-
-class RawMessage(NamedTuple):
-    """One message as its CDR bytes, e.g. for replay with a raw publisher."""
-
-    topic: str
-    type_name: str
-    log_time_ns: int
-    data: bytes
 
 
 class BagReader:
@@ -324,10 +316,10 @@ class BagReader:
                     if chosen is None or channel.topic in chosen:
                         yield mf, channel, record
 
-    def raw_messages(self, topics: Iterable[str] | None = None) -> Iterator[RawMessage]:
+    def raw_messages(self, topics: Iterable[str] | None = None) -> Iterator[BagMessage]:
         """(topic, type, log_time_ns, CDR bytes) in file order, optionally for some topics."""
         for _mf, channel, msg in self._iter(topics):
-            yield RawMessage(channel.topic, self._topics[channel.topic], msg.log_time, msg.data)
+            yield BagMessage(channel.topic, self._topics[channel.topic], msg.log_time, msg.data)
 
     def messages(self, topics: Iterable[str] | None = None) -> Iterator[BagMessage]:
         """(topic, type, log_time_ns, decoded message) in file order."""

@@ -180,10 +180,8 @@ class BagWriter:
                 self.flush()
 
     def write_dict(self, topic: str, values: Mapping[str, Any], t_ns: int) -> None:
-        """Encode ``values`` (nested messages as dicts) with rosbags, no rclpy; append.
-
-        Missing fields take their default (0, "", False, empty); an unknown one is a ValueError.
-        """
+        """Encode ``values`` (nested messages as dicts) with rosbags, no rclpy, and append: a
+        missing field takes its default (0, "", False, empty), an unknown one is a ValueError."""
         with self._lock:
             type_name = self._topic(topic).type_name
             text = schema_text(type_name, full_names=self._msg_full_names)

@@ -56,7 +56,7 @@ def test_counts_times_and_raw_bytes(tmp_path: Path) -> None:
     assert bag.end_time_ns == 1_000_000_000 + 99 * 1_000_000
     raw = list(bag.raw_messages(["/clock"]))
     assert len(raw) == 100
-    assert all(r.topic == "/clock" and r.data[:4] == b"\x00\x01\x00\x00" for r in raw)
+    assert all(r.topic == "/clock" and r.msg[:4] == b"\x00\x01\x00\x00" for r in raw)
     assert [r.log_time_ns for r in raw] == sorted(r.log_time_ns for r in raw)
     assert [m.topic for m in bag.messages("/hev/battery")] == ["/hev/battery"] * 100
     with pytest.raises(BagError, match="no topic /nope"):
@@ -127,7 +127,7 @@ def test_rclpy_serialized_messages_decode_equal(
         assert original == _fill(cls(), sample_dict(type_name, k))
     # and the raw bytes deserialize with rclpy into the very same messages
     for raw, original in zip(BagReader(path).raw_messages(), originals, strict=True):
-        assert deserialize_message(raw.data, cls) == original
+        assert deserialize_message(raw.msg, cls) == original
 
 
 def test_file_level_conventions(tmp_path: Path) -> None:
