@@ -38,8 +38,8 @@ def test_engine_on_branch_is_the_grid_minimum(
     phi = probe.engine_on_fuel_array(topology, d, grid)
     costs = phi - lam * grid
     tol = 1e-9 * max(1.0, abs(dec.cost_gps))
-    h = (hi - lo) / (GRID_POINTS - 1)
-    if hi > lo:  # phi is convex and nondecreasing: what the exact law and the DP rely on
+    h = (hi - lo) / (GRID_POINTS - 1)  # 0 also when the width is a few subnormals
+    if h > 0.0:  # phi is convex and nondecreasing: what the exact law and the DP rely on
         slope = np.diff(phi) / h
         # phi's rounding (a few ulps) divided by the spacing: large on a near-point interval
         noise = 8.0 * np.finfo(np.float64).eps * float(np.max(np.abs(phi))) / h
@@ -48,7 +48,7 @@ def test_engine_on_branch_is_the_grid_minimum(
     # The exact optimum is never worse than any grid point ...
     assert dec.cost_gps <= costs.min() + tol
     # ... and the grid misses it by no more than one spacing times the steepest slope.
-    steep = float(np.max(np.abs(np.diff(costs)))) / h if hi > lo else 0.0
+    steep = float(np.max(np.abs(np.diff(costs)))) / h if h > 0.0 else 0.0
     assert costs.min() - dec.cost_gps <= steep * h + tol
     # Refining the grid at its best cell converges onto the exact value.
     k = int(np.argmin(costs))
