@@ -45,6 +45,7 @@ OMITTED_AT_DEFAULT: tuple[tuple[str, str, object], ...] = (
     ("engine", "min_off_s", EngineParams.model_fields["min_off_s"].default),
     ("strategy", "start_share", StrategyParams.model_fields["start_share"].default),
     ("strategy", "start_horizon_s", StrategyParams.model_fields["start_horizon_s"].default),
+    ("strategy", "start_average_s", StrategyParams.model_fields["start_average_s"].default),
 )
 
 

@@ -1,38 +1,67 @@
 """The law (61) with engine starts: start fuel and minimum run/stop times, online.
 
-docs/engine_starts.md derives it beside (51)-(61), eq. (E1)-(E6). In short: the engine
-state S carries a value of its own, mu = V(off) - V(on) in [0, m_st] (a running engine saves
-the start it would otherwise need). With no knowledge of the cycle the law assumes the
+docs/engine_starts.md derives it beside (51)-(61), eq. (E1)-(E6), (E10)-(E12). In short: the
+engine state S carries a value of its own, mu = V(off) - V(on) in [0, m_st] (a running engine
+saves the start it would otherwise need). With no knowledge of the cycle the law assumes the
 decision it takes is kept for a horizon T_a (at least the minimum time the switch starts)
-and splits the start between the two switches by a share a:
+and splits the start between the two switches by a share a. It compares the advantage of
+running, g = H_0 - H_1 (the minimised costs of the two branches, (51)-(59)), averaged over
+T_g (E10; T_g = 0: the tick's own g), with the switch's share per second:
 
-    start (S: 0 -> 1)  iff  H_1 + a m_st / max(T_a, min_on_s)  <  H_0           (E4)
-    stop  (S: 1 -> 0)  iff  H_0 + (1 - a) m_st / max(T_a, min_off_s)  <  H_1     (E5)
+    start (S: 0 -> 1)  iff  g_bar  >  a m_st / max(T_a, min_on_s)              (E4), (E11)
+    stop  (S: 1 -> 0)  iff  g_bar  <  -(1 - a) m_st / max(T_a, min_off_s)      (E5), (E11)
 
-with H_1, H_0 the minimised costs of the two branches, (51)-(59). Inside a minimum time
-the engine holds its state (E6); it switches only when the held branch is infeasible.
-PI lambda (71) acts on lambda as before: this only decides S. With free starts
-(StartRules.free) it is the law (61) itself, bit for bit.
+and a running engine does not stop while the car drives (P_d >= 0) at a speed the engine-off
+branch could not hold, its cruise demand (the demand without the inertial force) beyond what
+the MG alone delivers (E12): such a stop ends within min_off_s. Inside a minimum time the
+engine holds its state (E6); it switches only when the held branch is infeasible. PI lambda
+(71) acts on lambda as before: this only decides S. With free starts (StartRules.free) it is
+the law (61) itself, bit for bit.
 """
 
 from __future__ import annotations
 
+import dataclasses
+
+import numpy as np
+
+from hev_em.model import gearbox, road_load
 from hev_em.model.demand import Demand
 from hev_em.model.engine_state import EngineState, StartRules
-from hev_em.strategy.ecms import Decision, EcmsLaw, safe_decision
+from hev_em.strategy.ecms import Decision, EcmsLaw, OnChoice, safe_decision
+
+
+def cruise_demand(law: EcmsLaw, d: Demand) -> Demand:
+    """The step's demand without its inertial force m a: what holding the step's speed on
+    its grade asks, (10)-(13) with a = 0, at the same gear and shaft speed (E12)."""
+    v = law.plant.vehicle
+    speed, grade = np.array([d.speed_mps]), np.array([d.grade])
+    force_n = float(road_load.tractive_force_n(v.chassis, speed, np.zeros(1), grade)[0])
+    p_wheel_w = force_n * d.speed_mps
+    if d.gear > 0:  # through the gearbox, with its losses (I5)
+        p_d_w = float(gearbox.clutch_side_w(v.transmission, np.array([p_wheel_w]))[0])
+    else:
+        p_d_w = p_wheel_w
+    tau_nm = p_d_w / d.omega_d_radps if d.omega_d_radps > 0.0 else 0.0
+    return dataclasses.replace(d, accel_mps2=0.0, p_d_w=p_d_w, tau_d_nm=tau_nm)
 
 
 class StartAwareLaw:
-    """(61) with (E4)-(E6) over any Topology."""
+    """(61) with (E4)-(E6), (E10)-(E12) over any Topology."""
 
-    def __init__(self, law: EcmsLaw, horizon_s: float, start_share: float) -> None:
+    def __init__(
+        self, law: EcmsLaw, horizon_s: float, start_share: float, average_s: float = 0.0
+    ) -> None:
         self.law = law
         self.rules = StartRules.of(law.plant.vehicle.engine)
         self.horizon_s = horizon_s  # T_a
         self.start_share = start_share  # a
+        self.average_s = average_s  # T_g of (E10); 0: the tick's own advantage
+        self.g_bar_gps: float | None = None  # (E10); None: no tick seen (or lost on restart)
 
     def reset(self) -> None:
-        """Stateless: the engine state comes with each call (plant state)."""
+        """Forget the averaged advantage (E10); the engine state comes with each call."""
+        self.g_bar_gps = None
 
     def penalty_gps(self, engine: EngineState) -> float:
         """The switch's share of a start per second of the horizon, (E4) or (E5)."""
@@ -41,28 +70,58 @@ class StartAwareLaw:
             return (1.0 - self.start_share) * r.start_fuel_g / max(self.horizon_s, r.min_off_s)
         return self.start_share * r.start_fuel_g / max(self.horizon_s, r.min_on_s)
 
+    def average(self, g_gps: float, dt_s: float) -> float:
+        """(E10): g_bar += min(dt / T_g, 1) (g - g_bar); the first tick (or T_g = 0) takes g.
+        A restarted em_node starts again from its first tick's g: safe to lose."""
+        if self.g_bar_gps is None or self.average_s <= 0.0:
+            self.g_bar_gps = g_gps
+        else:
+            self.g_bar_gps += min(dt_s / self.average_s, 1.0) * (g_gps - self.g_bar_gps)
+        return self.g_bar_gps
+
+    def stop_blocked(self, d: Demand, e_s_j: float) -> bool:
+        """(E12): while driving, no stop at a speed whose cruise demand the engine-off branch
+        cannot serve (the stop would end within min_off_s, when the car stops accelerating
+        or decelerating)."""
+        if d.p_d_w < 0.0:  # braking: the MG takes what it can, the stop is not at risk
+            return False
+        return self.law.engine_off_interval_w(cruise_demand(self.law, d), e_s_j) is None
+
     def decide(
         self, d: Demand, e_s_j: float, lam: float, engine: EngineState | None = None
     ) -> Decision:
-        """The branch (E4)-(E6) choose; without an engine state (or with free starts), (61)."""
+        """The branch (E4)-(E6), (E10)-(E12) choose; without an engine state (or with free
+        starts), (61)."""
         law = self.law
         if engine is None or self.rules.free:
             return law.decide(d, e_s_j, lam)
         on = law.engine_on_choice(d, e_s_j, lam)
         off = law.engine_off_choice(d, e_s_j, lam)
-        if not self.rules.allowed(engine, not engine.on):  # (E6): hold while a minimum runs
-            held_feasible = (on if engine.on else off) is not None
-            choose_on = engine.on if held_feasible else on is not None
-        elif on is None or off is None:
-            choose_on = off is None
-        else:
-            pen = self.penalty_gps(engine)
-            off_cost = -lam * off  # (59)
-            # (E5): a running engine stops only if off is cheaper by the stop's share; (E4)
-            on_cost = on[0]
-            choose_on = not off_cost + pen < on_cost if engine.on else on_cost + pen < off_cost
+        g_bar = None if on is None or off is None else self.average(-lam * off - on[0], d.dt_s)
+        choose_on = self._choose_on(d, e_s_j, engine, on, off, g_bar)
         if choose_on or off is None:
             if on is None:
                 return safe_decision(law.plant, d, e_s_j)
             return law.engine_on_decision(d, on)
         return law.engine_off_decision(d, off, lam)
+
+    def _choose_on(
+        self,
+        d: Demand,
+        e_s_j: float,
+        engine: EngineState,
+        on: OnChoice | None,
+        off: float | None,
+        g_bar: float | None,
+    ) -> bool:
+        """S of the tick: hold inside a minimum time (E6), else the feasible branch, else
+        (E11) on the averaged advantage (E10) with the stop guard (E12)."""
+        if not self.rules.allowed(engine, not engine.on):  # (E6): hold while a minimum runs
+            held_feasible = (on if engine.on else off) is not None
+            return engine.on if held_feasible else on is not None
+        if g_bar is None:
+            return off is None
+        pen = self.penalty_gps(engine)
+        if engine.on:  # (E5), (E11): stop only if off is cheaper by the stop's share
+            return not (g_bar < -pen and not self.stop_blocked(d, e_s_j))
+        return g_bar > pen  # (E4), (E11)

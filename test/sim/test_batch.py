@@ -89,19 +89,25 @@ def assert_runs_equal(
 def test_each_batch_run_equals_its_single_run(
     file: str, cycle: str, stop: int, n: int, soe0: float
 ) -> None:
-    model = _model(file)
+    """The file's car (start costs: the scalar code does every step, its law averages across
+    ticks) and its free-start twin (the compiled loops do most steps)."""
+    costs = _model(file)
     demand = _drive(file, cycle, 0, stop)
-    runs = _sweep(model, n, 0.5)
-    res = simulate_batch(model, demand, runs, soe0=soe0)
-    assert res.n_runs == len(runs) and res.p_s_w.shape == (len(runs), demand.n_steps)
-    assert_runs_equal([model], demand, runs, res, list(range(len(runs))), soe0)
-    # the sweep reaches the SOE window, where the table alone cannot answer
-    assert res.scalar_steps.sum() > 0
-    assert res.scalar_steps.sum() < 0.2 * len(runs) * demand.n_steps
+    for model in (costs, make_topology(paper_vehicle(costs.vehicle))):
+        runs = _sweep(model, n, 0.5)
+        res = simulate_batch(model, demand, runs, soe0=soe0)
+        assert res.n_runs == len(runs) and res.p_s_w.shape == (len(runs), demand.n_steps)
+        assert_runs_equal([model], demand, runs, res, list(range(len(runs))), soe0)
+        if model is costs:
+            assert (res.scalar_steps == demand.n_steps).all()
+            continue
+        # the sweep reaches the SOE window, where the table alone cannot answer
+        assert res.scalar_steps.sum() > 0
+        assert res.scalar_steps.sum() < 0.2 * len(runs) * demand.n_steps
 
 
 def test_a_256_lambda_nedc_sweep_equals_its_single_runs() -> None:
-    model = _model("p_hev_midsize.yaml")
+    model = make_topology(paper_vehicle(_model("p_hev_midsize.yaml").vehicle))  # the kernels'
     demand = demand_series(model.vehicle, load_cycle("nedc"))
     lam0 = model.vehicle.strategy.lambda0_gpj
     runs = lambda_sweep(lam0 * np.linspace(0.7, 1.3, 256))
