@@ -1,9 +1,11 @@
-"""Tune the law's start settings (docs/engine_starts.md (E4)-(E5)) on the six bundled cycles.
+"""Tune the law's start settings (docs/engine_starts.md (E4)-(E5), (E10)) on the six bundled
+cycles.
 
 For every vehicle file and bundled cycle the DP with the file's start costs is solved once;
-then ecms-pi runs for each (start_horizon_s, start_share) of the grid. Printed: per setting
-the worst corrected-fuel gap to DP and the worst ratio of starts, over all cars and cycles.
-Only the bundled cycles are used (the project's tuning rule).
+then ecms-pi runs for each (start_horizon_s, start_share, start_average_s) of the grid.
+Printed: per setting and car the worst and mean corrected-fuel gap to DP, the worst ratio of
+starts, the broken minimum times and the worst end-SOE distance to SOE_ref, over the six
+cycles. Only the bundled cycles are used (the project's tuning rule).
 
     python tools/tune_starts.py
 """
@@ -22,7 +24,8 @@ from hev_em.strategy.factory import make_strategy
 
 FILES = ("config/p_hev_midsize.yaml", "config/s_hev.yaml", "config/sp_hev.yaml")
 HORIZONS_S = (4.0, 10.0, 30.0)
-SHARES = (0.5, 0.75, 0.9)
+SHARES = (0.5, 0.75)
+AVERAGES_S = (0.0, 10.0, 30.0, 60.0)
 
 
 def main() -> None:
@@ -35,21 +38,24 @@ def main() -> None:
             dp = solve_dp(m, dem, relax=True, progress=False).summary()
             cases.append((v, c, dem, dp))
             print(f"DP {v.name} {c}: {dp['engine_starts']} starts {dp['fuel_corrected_g']:.2f} g")
-    for t_a, share in itertools.product(HORIZONS_S, SHARES):
-        gaps, ratios, breaks = [], [], 0
-        for v, _c, dem, dp in cases:
-            st = v.strategy.model_copy(update={"start_horizon_s": t_a, "start_share": share})
-            m = make_topology(v.model_copy(update={"strategy": st}))
-            s = simulate(m, dem, make_strategy(m, "ecms-pi")).summary()
-            gaps.append(100.0 * (s["fuel_corrected_g"] / dp["fuel_corrected_g"] - 1.0))
-            ratios.append(s["engine_starts"] / max(1, dp["engine_starts"]))
-            breaks += s["engine_min_time_breaks"]
-        print(
-            f"T_a {t_a:5.0f} s, a {share:.2f}: worst gap {max(gaps):5.2f} %, mean "
-            f"{sum(gaps) / len(gaps):5.2f} %, worst starts ratio {max(ratios):4.2f}, "
-            f"breaks {breaks}",
-            flush=True,
-        )
+    for t_a, share, t_g in itertools.product(HORIZONS_S, SHARES, AVERAGES_S):
+        for name in dict.fromkeys(v.name for v, *_ in cases):
+            gaps, ratios, breaks, dsoe = [], [], 0, 0.0
+            for v, _c, dem, dp in (x for x in cases if x[0].name == name):
+                up = {"start_horizon_s": t_a, "start_share": share, "start_average_s": t_g}
+                st = v.strategy.model_copy(update=up)
+                m = make_topology(v.model_copy(update={"strategy": st}))
+                s = simulate(m, dem, make_strategy(m, "ecms-pi")).summary()
+                gaps.append(100.0 * (s["fuel_corrected_g"] / dp["fuel_corrected_g"] - 1.0))
+                ratios.append(s["engine_starts"] / max(1, dp["engine_starts"]))
+                breaks += s["engine_min_time_breaks"]
+                dsoe = max(dsoe, abs(s["soe_end"] - v.strategy.soe_ref))
+            print(
+                f"T_a {t_a:3.0f} s, a {share:.2f}, T_g {t_g:3.0f} s, {name}: worst gap "
+                f"{max(gaps):5.2f} %, mean {sum(gaps) / len(gaps):5.2f} %, worst starts ratio "
+                f"{max(ratios):4.2f}, breaks {breaks}, worst |end SOE - ref| {dsoe:.3f}",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":
