@@ -140,4 +140,4 @@ strategy:
   # bundled cycles only (tools/tune_starts.py); with free starts none of them acts.
   start_horizon_s: 10.0   # (E4)-(E5) T_a: a switch is taken as kept this long (at least its minimum time)
   start_share: 0.5        # (E4)-(E5) a: the start's share of a start fuel, the stop takes 1 - a
-  start_average_s: 3.0    # (E10) T_g: the series engine runs on its e-line whatever the wheels do, so the advantage of running moves with lambda, not the demand; its tick-to-tick flicker (the battery kink) is averaged out. 10 s halves the starts again but ends ecms-api's NEDC 0.023 from SOE_ref (docs/engine_starts.md)
+  start_average_s: 1.2    # (E10) T_g: the series engine runs on its e-line whatever the wheels do, so the advantage of running moves with lambda, not the demand; at 1 Hz this damps its tick-to-tick flicker (the battery kink). Longer averages cut starts further but end ecms-pi 0.021-0.04 from SOE_ref on NEDC, FTP-75 or HWFET (1.33 s: FTP-75 0.021; 3 s: NEDC 0.038), docs/engine_starts.md

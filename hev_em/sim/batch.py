@@ -9,15 +9,17 @@ step loop goes over the drive once; inside a step three compiled loops over the 
 * lambda: constant, or (71) with its saturation and anti-windup, the integrator per run;
 * the engine-on branch (51)-(53): the costs of the step's candidates from the drive table
   (hev_em.sim.batch_table), the least of them with the law's tie rule;
-* the engine-off branch (59), the choice (61), and the plant's realised flow from the
-  table; E_s (25), fuel, the engine state.
+* the engine-off branch (59), the choice (61) or (E4)-(E6), (E11) on the tick's own
+  advantage, the plant's hold rules, and the plant's realised flow from the table; E_s
+  (25), fuel and start fuel, the engine state.
 
-A run whose car has start costs is done by the scalar code at every step (its law keeps
-the averaged advantage (E10) of docs/engine_starts.md across ticks).
+A run whose law averages the advantage of running across ticks ((E10) of
+docs/engine_starts.md with T_g longer than a step) is done by the scalar code at every step.
 
 A (run, step) the table does not answer exactly, because the SOE window binds at the
 run's E_s, the chosen command is one the plant projects or falls back from, the law falls
-back, takes a row at the run's own E_s (shared with
+back, the command breaks a minimum time, or a running engine would stop while the car
+drives (the stop guard (E12)-(E13)), takes a row at the run's own E_s (shared with
 the runs at the same E_s) or the scalar code itself (the run's EcmsStrategy.step and
 Plant.step on its state), so every run equals its single run bit for bit (docs/batch.md).
 """
@@ -34,7 +36,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hev_em.model.demand import DemandSeries
-from hev_em.model.engine_state import EngineState, StartRules
+from hev_em.model.engine_state import TIME_TOL_S, EngineState, StartRules
 from hev_em.model.topology import Topology
 from hev_em.sim.batch_table import (
     DriveTable,
@@ -147,6 +149,9 @@ class _Runs:
         self.lam_min = pi_field("lambda_min_gpj", -np.inf)
         self.lam_max = pi_field("lambda_max_gpj", np.inf)
         rules = [StartRules.of(m.vehicle.engine) for m in ms]
+        laws = [single_strategy(m, BatchRun(), table.modes).starts for m in ms]
+        self.start_laws = laws  # per vehicle: its stop guard (E12)
+        dt_min_s = float(np.min(table.demand.dt_s))
 
         def per_model(values: Sequence[float]) -> FloatArray:
             return np.asarray(values, dtype=np.float64)[self.mid]
@@ -155,7 +160,14 @@ class _Runs:
         self.e_min, self.e_max = table.e_min_j[self.mid], table.e_max_j[self.mid]
         self.p_s_lo, self.p_s_hi = table.p_s_lo_w[self.mid], table.p_s_hi_w[self.mid]
         self.start_fuel = per_model([r.start_fuel_g for r in rules])
+        self.stop_after = per_model([r.min_on_s - TIME_TOL_S for r in rules])  # may_stop
+        self.start_after = per_model([r.min_off_s - TIME_TOL_S for r in rules])  # may_start
         self.free = np.array([r.free for r in rules])[self.mid]
+        # the kernel's law: free starts, or (E4)-(E6) on the tick's own advantage (E10)
+        kernel = [r.free or a.average_s <= dt_min_s for r, a in zip(rules, laws, strict=True)]
+        self.kernel = np.array(kernel)[self.mid]
+        self.pen_stop = per_model([a.penalty_gps(EngineState(True, 0.0)) for a in laws])
+        self.pen_start = per_model([a.penalty_gps(EngineState(False, 0.0)) for a in laws])
         self.plants = [Plant(m, soe0) for m in ms]
         self.e_s0 = per_model([p.e_s_j for p in self.plants])
         self.for_s0 = per_model([p.engine.for_s for p in self.plants])
@@ -206,27 +218,35 @@ def _choose(
     lam: FloatArray,
     on: BoolArray,
     for_s: FloatArray,
+    driving: bool,
+    blocked: npt.NDArray[np.int8],
     row: Arrays,
     rc: Arrays,
     out: Arrays,
-) -> int:
+) -> tuple[int, int]:
     """The law's decision for every run whose row index ri >= 0, written as the scalar code
     is: EcmsLaw.solve_engine_on's pass (51)-(53) with its tie rule, solve_engine_off (59),
-    then decide (61) for free starts. rule_ok False: the law falls back, or the run's car has
-    start costs (StartAwareLaw's (E4)-(E6), (E10)-(E12) average across ticks, so the scalar
-    code does every step of such a run, docs/batch.md). Returns how many chosen commands
-    have no known flow yet (NaN, `unknown`)."""
+    then decide (61) or StartAwareLaw.decide (E4)-(E6), (E11) on the tick's own advantage.
+    A running engine the costs would stop while the car drives (`driving`: P_d >= 0) is
+    kept by the stop guard (E12) where blocked[i] is 1 (the law's stop_blocked at row i's
+    vehicle, its window free), stops where it is 0; where it is -1 (not yet asked) the row
+    is marked -2 and the run counted as pending (the caller asks and calls again). rule_ok
+    False: the law falls back, its command switches the engine inside a minimum time (the
+    plant's hold rules), the run's law averages the advantage across ticks (E10), the guard
+    keeps the engine ((E13) is the scalar code's) or is pending, or asks of a run's own row.
+    Returns how many chosen commands have no known flow yet (NaN, `unknown`) and how many
+    runs are pending."""
     on_p, on_f, on_v, fl_p, _, _, on_ok, off_p, off_fp, _, _, off_ok = row
-    (free,) = rc
+    free, kernel, stop_after, start_after, pen_stop, pen_start = rc
     eng_out, cand_out, side_out, rule_ok, unknown = out
-    n_unknown = 0
+    n_unknown, n_pending = 0, 0
     for r in range(ri.size):
         i = ri[r]
         unknown[r] = False
-        if i < 0 or not free[r]:
+        if i < 0 or not kernel[r]:
             eng_out[r], cand_out[r], side_out[r], rule_ok[r] = False, 0, 0, False
             continue
-        lam_r = lam[r]
+        lam_r, prev = lam[r], on[r]
         has_on, has_off = on_ok[i], off_ok[i]
         best_c, best_p, bj = 0.0, 0.0, 0
         if has_on:
@@ -243,13 +263,30 @@ def _choose(
                     best_c, best_p, bj = cost, p, c
         side = 1 if lam_r >= 0.0 else 0
         cost_off = -lam_r * off_p[i, side]
-        eng = not (has_off and (not has_on or cost_off < best_c))
+        may = for_s[r] >= (stop_after[r] if prev else start_after[r])
+        guarded = False
+        if free[r]:
+            eng = not (has_off and (not has_on or cost_off < best_c))
+        elif not may:
+            eng = prev if (has_on if prev else has_off) else not prev
+        elif has_on and has_off:
+            g = cost_off - best_c  # (E10) with T_g <= dt: the tick's own advantage
+            eng = not g < -pen_stop[r] if prev else g > pen_start[r]  # (E5), (E4), (E11)
+            if prev and not eng and driving:  # (E12) may keep it
+                if i >= blocked.size or blocked[i] == 1:
+                    guarded = True
+                elif blocked[i] < 0:
+                    blocked[i] = -2
+                    guarded = True
+                    n_pending += 1
+        else:
+            eng = not has_off
         eng_out[r], cand_out[r], side_out[r] = eng, bj, side
-        rule_ok[r] = has_on or has_off
+        rule_ok[r] = (has_on or has_off) and (eng == prev or may) and not guarded
         if rule_ok[r] and np.isnan(fl_p[i, bj] if eng else off_fp[i, side]):
             unknown[r] = True
             n_unknown += 1
-    return n_unknown
+    return n_unknown, n_pending
 
 
 def _advance(
@@ -345,10 +382,11 @@ def _loop(table: DriveTable, rc: _Runs) -> BatchResult:
     rec_on = np.empty((k_steps, n), dtype=np.bool_)
     ok, ri = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.intp)
     choice: Arrays = tuple(np.empty(n, t) for t in (np.bool_, np.intp, np.intp, np.bool_, np.bool_))
-    consts = (rc.free,)
+    consts = (rc.free, rc.kernel, rc.stop_after, rc.start_after, rc.pen_stop, rc.pen_start)
     pi = (rc.is_pi, rc.lam0, rc.k_p, rc.k_i, rc.soe_ref, rc.kin, rc.lam_min, rc.lam_max, rc.e_cap)
     window = (rc.e_min, rc.e_max, rc.p_s_lo, rc.p_s_hi)
     ref_sources = [(m, float(e)) for m, e in enumerate(table.reference_e_s_j)]
+    blocked = np.full((k_steps, table.n_models), -1, dtype=np.int8)  # (E12), asked lazily
     prelude, choose, advance = _kernels()
     for k, (d, row) in enumerate(zip(table.steps, table.rows, strict=True)):
         dt = d.dt_s
@@ -366,7 +404,16 @@ def _loop(table: DriveTable, rc: _Runs) -> BatchResult:
                 sources = ref_sources + points
                 for g, (_, sel) in enumerate(own):
                     ri[sel] = table.n_models + g
-        if choose(ri, lam, on, for_s, arrays, consts, choice):
+        driving, blocked_k = d.p_d_w >= 0.0, blocked[k]
+        n_unknown, n_pending = choose(
+            ri, lam, on, for_s, driving, blocked_k, arrays, consts, choice
+        )
+        if n_pending:  # the stop guard (E12) at the rows asked, then the choice again
+            for m in np.flatnonzero(blocked_k == -2).tolist():
+                e_ref = float(table.reference_e_s_j[m])
+                blocked_k[m] = rc.start_laws[m].stop_blocked(d, e_ref)
+            n_unknown, _ = choose(ri, lam, on, for_s, driving, blocked_k, arrays, consts, choice)
+        if n_unknown:
             fill_flows(table, d, row, arrays, sources, ri, choice)
         nxt = spare
         advance(ri, choice, dt, state, arrays, rc.start_fuel, (*nxt, rec_p[k], rec_f[k], ok))

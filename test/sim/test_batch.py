@@ -20,6 +20,7 @@ from hev_em.sim.batch import BatchResult, BatchRun, lambda_sweep, simulate_batch
 from hev_em.sim.batch_table import battery_bounds_w, prepare, window_free
 from hev_em.sim.simulate import simulate
 from hev_em.strategy.ecms import EcmsLaw
+from hev_em.strategy.starts import StartAwareLaw
 
 VEHICLES = ("p_hev_midsize.yaml", "s_hev.yaml", "sp_hev.yaml")
 
@@ -89,8 +90,9 @@ def assert_runs_equal(
 def test_each_batch_run_equals_its_single_run(
     file: str, cycle: str, stop: int, n: int, soe0: float
 ) -> None:
-    """The file's car (start costs: the scalar code does every step, its law averages across
-    ticks) and its free-start twin (the compiled loops do most steps)."""
+    """The file's car with its start costs and its free-start twin. The compiled loops do
+    most steps of both, but of a car whose law averages the advantage of running across
+    ticks ((E10) with T_g longer than a step: the series car) the scalar code does all."""
     costs = _model(file)
     demand = _drive(file, cycle, 0, stop)
     for model in (costs, make_topology(paper_vehicle(costs.vehicle))):
@@ -98,7 +100,8 @@ def test_each_batch_run_equals_its_single_run(
         res = simulate_batch(model, demand, runs, soe0=soe0)
         assert res.n_runs == len(runs) and res.p_s_w.shape == (len(runs), demand.n_steps)
         assert_runs_equal([model], demand, runs, res, list(range(len(runs))), soe0)
-        if model is costs:
+        law = single_strategy(model, runs[0]).starts
+        if not law.rules.free and law.average_s > float(np.min(demand.dt_s)):
             assert (res.scalar_steps == demand.n_steps).all()
             continue
         # the sweep reaches the SOE window, where the table alone cannot answer
@@ -106,8 +109,26 @@ def test_each_batch_run_equals_its_single_run(
         assert res.scalar_steps.sum() < 0.2 * len(runs) * demand.n_steps
 
 
+def test_the_stop_guard_steps_equal_the_single_run(monkeypatch: pytest.MonkeyPatch) -> None:
+    """P-HEV FTP-75 with its start costs: where a running engine would stop while driving,
+    the scalar code takes the step (the guard (E12) keeps it on 46 times, (E13)); the rest
+    is the compiled loops', and the run equals its single run bit for bit."""
+    model = _model("p_hev_midsize.yaml")
+    demand = demand_series(model.vehicle, load_cycle("ftp75"))
+    runs = [BatchRun("ecms-pi"), BatchRun("ecms", 1.1 * model.vehicle.strategy.lambda0_gpj)]
+    res = simulate_batch(model, demand, runs)
+    kept = []
+    held_choice = StartAwareLaw.held_choice
+    monkeypatch.setattr(
+        StartAwareLaw, "held_choice", lambda law, *a: kept.append(a) or held_choice(law, *a)
+    )
+    assert_runs_equal([model], demand, runs, res, [0, 1])
+    assert kept  # the guard acted in the single runs
+    assert 0 < res.scalar_steps[0] < 0.1 * demand.n_steps
+
+
 def test_a_256_lambda_nedc_sweep_equals_its_single_runs() -> None:
-    model = make_topology(paper_vehicle(_model("p_hev_midsize.yaml").vehicle))  # the kernels'
+    model = _model("p_hev_midsize.yaml")
     demand = demand_series(model.vehicle, load_cycle("nedc"))
     lam0 = model.vehicle.strategy.lambda0_gpj
     runs = lambda_sweep(lam0 * np.linspace(0.7, 1.3, 256))

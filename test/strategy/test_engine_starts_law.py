@@ -128,6 +128,30 @@ def test_the_stop_guard_holds_a_cruise_the_mg_cannot_serve_alone() -> None:
     assert law.decide(dip, E_S, 1e-9, EngineState(True, 100.0)).engine_on  # off cheaper, kept
 
 
+def test_a_guarded_engine_runs_at_the_stops_battery_power() -> None:
+    """(E13): where (E12) keeps a running engine the costs would stop, P_s is the engine-off
+    branch's (59), clipped to the engine-on interval (52), not the on-branch optimum (which
+    charges); a stop the guard does not block is the engine-off decision itself."""
+    fast = max(NEDC, key=lambda d: d.speed_mps)
+    dip = dataclasses.replace(fast, p_d_w=500.0, accel_mps2=-0.3)
+    plain = EcmsLaw(MODEL)
+    seen = 0
+    for lam in (1e-9, 0.5 * LAM, LAM):
+        off = plain.solve_engine_off(dip, E_S, lam)
+        on = plain.solve_engine_on(dip, E_S, lam)
+        lo_hi = plain.engine_on_interval_w(dip, E_S)
+        assert off is not None and on is not None and lo_hi is not None
+        law = _law()
+        if off.cost_gps - on.cost_gps >= -law.penalty_gps(EngineState(True, 100.0)):
+            continue  # the costs keep it on: (E13) does not act
+        got = law.decide(dip, E_S, lam, EngineState(True, 100.0))
+        p_s = min(max(off.p_s_w, lo_hi[0]), lo_hi[1])
+        assert got.engine_on and got.p_s_w == p_s and got.p_s_w != on.p_s_w
+        assert got.fuel_rate_gps == plain.engine_on_cost(dip, p_s, lam)[1]
+        seen += 1
+    assert seen
+
+
 def test_cruise_demand_is_the_road_load_without_inertia() -> None:
     d = next(d for d in NEDC if d.accel_mps2 > 0.5 and d.gear > 0)
     c = cruise_demand(EcmsLaw(MODEL), d)
