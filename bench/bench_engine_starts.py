@@ -9,10 +9,17 @@ law's with its mean lambda, the DP ends at SOE_ref), the shortest whole on/off p
 for the law, the stops it had to break inside min_off_s. Against the issue's targets (costs
 on): law starts <= 1.25 x DP's, every minimum time kept, corrected fuel within 1 % of DP's.
 Writes bench/results/engine_starts.md (the README's table).
+
+    source env.sh && python bench/bench_engine_starts.py --drives [car ...]
+
+The out-of-sample check instead (the law was not tuned on these): ten drives of
+validation/drives, chosen before looking, costs on, for the cars given (default all three);
+prints its table (starts law/DP, ratio, gap, breaks, end SOE - SOE_ref), writes nothing.
 """
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +35,18 @@ from hev_em.strategy.factory import make_strategy
 ROOT = Path(__file__).resolve().parents[1]
 FILES = ("p_hev_midsize", "s_hev", "sp_hev")
 CYCLES = ("nedc", "wltc3b", "ftp75")
+DRIVES = (
+    "real/cmap_4033363_3_20070821_0545.csv",
+    "real/cmap_4033363_3_20070822_0714.csv",
+    "real/cmap_4107032_1_20070521_0635.csv",
+    "real/wmtc.csv",
+    "real/nrel13.csv",
+    "synthetic/commute_mixed_01.csv",
+    "synthetic/hilly_city_01.csv",
+    "synthetic/suburban_01.csv",
+    "synthetic/urban_flat_01.csv",
+    "synthetic/motorway_100.csv",
+)
 
 
 def _period(s: dict[str, Any]) -> str:
@@ -71,5 +90,29 @@ def main() -> None:
     print(f"wrote {out}")
 
 
+def drives(cars: list[str]) -> None:
+    """The out-of-sample table: ecms-pi against DP with the file's costs on DRIVES."""
+    print("| car | drive | starts law/DP | ratio | gap [%] | breaks | end SOE - ref |")
+    print("|---|---|---|---|---|---|---|")
+    for f in cars:
+        v = load_vehicle(ROOT / "config" / f"{f}.yaml")
+        m = make_topology(v)
+        for name in DRIVES:
+            dem = demand_series(v, load_cycle(ROOT / "validation" / "drives" / name))
+            law = simulate(m, dem, make_strategy(m, "ecms-pi")).summary()
+            dp = solve_dp(m, dem, relax=True, progress=False).summary()
+            gap = 100.0 * (law["fuel_corrected_g"] / dp["fuel_corrected_g"] - 1.0)
+            ratio = law["engine_starts"] / max(1, dp["engine_starts"])
+            d_soe = law["soe_end"] - v.strategy.soe_ref
+            print(
+                f"| {f} | {name} | {law['engine_starts']}/{dp['engine_starts']} | "
+                f"{ratio:.2f} | {gap:+.2f} | {law['engine_min_time_breaks']} | {d_soe:+.3f} |",
+                flush=True,
+            )
+
+
 if __name__ == "__main__":
-    main()
+    if sys.argv[1:2] == ["--drives"]:
+        drives(sys.argv[2:] or list(FILES))
+    else:
+        main()

@@ -136,7 +136,7 @@ strategy:
   api_mech_share: 0.35    # (A1)-(A2) share of m v^2/2 and m g h that comes back (physics, not tuned)
   api_decel_mps2: 1.0     # (A1) deceleration of a typical stop
   api_height_tau_s: 900.0 # (A2) a climb's energy is expected back for ~15 min
-  # Engine starts in the law (docs/engine_starts.md (E4)-(E6), (E10)-(E12)), tuned on the six
+  # Engine starts in the law (docs/engine_starts.md (E4)-(E6), (E10)-(E13)), tuned on the six
   # bundled cycles only (tools/tune_starts.py); with free starts none of them acts.
   start_horizon_s: 10.0   # (E4)-(E5) T_a: a switch is taken as kept this long (at least its minimum time)
   start_share: 0.5        # (E4)-(E5) a: the start's share of a start fuel, the stop takes 1 - a

@@ -8,11 +8,19 @@ starts, the broken minimum times and the worst end-SOE distance to SOE_ref, over
 cycles. Only the bundled cycles are used (the project's tuning rule).
 
     python tools/tune_starts.py
+    python tools/tune_starts.py --soe [car-file ...]
+
+--soe: the choice of T_g (start_average_s) by charge sustaining, no DP: per T_g of
+AVERAGES_FINE_S and car (default: the series car, the one that averages), the end SOE minus
+SOE_ref of ecms-pi and ecms-api and the law's starts on each bundled cycle; a pair beyond
+0.02 is marked '!'. T_g = 1.2 s is the longest of the grid that keeps every pair of the
+series car inside 0.02 that was inside it before the average (docs/engine_starts.md).
 """
 
 from __future__ import annotations
 
 import itertools
+import sys
 
 from hev_em.cycles import bundled_cycle_names, load_cycle
 from hev_em.dp import solve_dp
@@ -26,6 +34,26 @@ FILES = ("config/p_hev_midsize.yaml", "config/s_hev.yaml", "config/sp_hev.yaml")
 HORIZONS_S = (4.0, 10.0, 30.0)
 SHARES = (0.5, 0.75)
 AVERAGES_S = (0.0, 10.0, 30.0, 60.0)
+AVERAGES_FINE_S = (0.0, 1.1, 1.2, 1.33, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0)
+CS_BAND = 0.02
+
+
+def soe_sweep(files: list[str]) -> None:
+    """End SOE - SOE_ref of ecms-pi and ecms-api per T_g, car and bundled cycle."""
+    for f, t_g in itertools.product(files, AVERAGES_FINE_S):
+        v = load_vehicle(f)
+        st = v.strategy.model_copy(update={"start_average_s": t_g})
+        v = v.model_copy(update={"strategy": st})
+        m = make_topology(v)
+        cells = []
+        for c in bundled_cycle_names():
+            dem = demand_series(v, load_cycle(c))
+            for name in ("ecms-pi", "ecms-api"):
+                s = simulate(m, dem, make_strategy(m, name)).summary()
+                d_soe = s["soe_end"] - st.soe_ref
+                mark = "!" if abs(d_soe) > CS_BAND else ""
+                cells.append(f"{c} {name[5:]} {d_soe:+.4f}{mark} ({s['engine_starts']})")
+        print(f"{v.name} T_g {t_g:4.2f} s: " + ", ".join(cells), flush=True)
 
 
 def main() -> None:
@@ -59,4 +87,7 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    if sys.argv[1:2] == ["--soe"]:
+        soe_sweep(sys.argv[2:] or ["config/s_hev.yaml"])
+    else:
+        main()

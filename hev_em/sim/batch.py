@@ -13,15 +13,12 @@ step loop goes over the drive once; inside a step three compiled loops over the 
   advantage, the plant's hold rules, and the plant's realised flow from the table; E_s
   (25), fuel and start fuel, the engine state.
 
-A run whose law averages the advantage of running across ticks ((E10) of
-docs/engine_starts.md with T_g longer than a step) is done by the scalar code at every step.
-
-A (run, step) the table does not answer exactly, because the SOE window binds at the
-run's E_s, the chosen command is one the plant projects or falls back from, the law falls
-back, the command breaks a minimum time, or a running engine would stop while the car
-drives (the stop guard (E12)-(E13)), takes a row at the run's own E_s (shared with
-the runs at the same E_s) or the scalar code itself (the run's EcmsStrategy.step and
-Plant.step on its state), so every run equals its single run bit for bit (docs/batch.md).
+A (run, step) the table does not answer exactly (the SOE window binds at the run's E_s,
+the command is one the plant projects or falls back from, the law falls back, the command
+breaks a minimum time, the stop guard (E12)-(E13) keeps the engine, the law averages across
+ticks (E10)) takes a row at the run's own E_s (shared with the runs at the same E_s) or the
+scalar code itself (the run's EcmsStrategy.step and Plant.step on its state), so every run
+equals its single run bit for bit (docs/batch.md).
 """
 
 from __future__ import annotations
@@ -224,18 +221,15 @@ def _choose(
     rc: Arrays,
     out: Arrays,
 ) -> tuple[int, int]:
-    """The law's decision for every run whose row index ri >= 0, written as the scalar code
-    is: EcmsLaw.solve_engine_on's pass (51)-(53) with its tie rule, solve_engine_off (59),
-    then decide (61) or StartAwareLaw.decide (E4)-(E6), (E11) on the tick's own advantage.
-    A running engine the costs would stop while the car drives (`driving`: P_d >= 0) is
-    kept by the stop guard (E12) where blocked[i] is 1 (the law's stop_blocked at row i's
-    vehicle, its window free), stops where it is 0; where it is -1 (not yet asked) the row
-    is marked -2 and the run counted as pending (the caller asks and calls again). rule_ok
-    False: the law falls back, its command switches the engine inside a minimum time (the
-    plant's hold rules), the run's law averages the advantage across ticks (E10), the guard
-    keeps the engine ((E13) is the scalar code's) or is pending, or asks of a run's own row.
-    Returns how many chosen commands have no known flow yet (NaN, `unknown`) and how many
-    runs are pending."""
+    """The law's decision for every run whose row index ri >= 0, as the scalar code does it:
+    EcmsLaw.solve_engine_on's pass (51)-(53) with its tie rule, solve_engine_off (59), then
+    (61) or StartAwareLaw.decide (E4)-(E6), (E11) on the tick's own advantage. A stop while
+    driving (P_d >= 0) is kept by the guard (E12) where blocked[i] is 1 (stop_blocked at row
+    i's vehicle), taken where 0; where -1 the row is marked -2, the run pending (the caller
+    asks, then calls again). rule_ok False: the law falls back, the command switches inside a
+    minimum time, the law averages across ticks, the guard keeps it ((E13) is the scalar
+    code's) or is pending, or a run's own row asks it. Returns (how many chosen commands have
+    no known flow yet, NaN in `unknown`; how many runs are pending)."""
     on_p, on_f, on_v, fl_p, _, _, on_ok, off_p, off_fp, _, _, off_ok = row
     free, kernel, stop_after, start_after, pen_stop, pen_start = rc
     eng_out, cand_out, side_out, rule_ok, unknown = out

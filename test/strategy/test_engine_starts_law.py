@@ -1,7 +1,7 @@
-"""The law with engine starts, (E4)-(E6), (E10)-(E12) of docs/engine_starts.md, on single
+"""The law with engine starts, (E4)-(E6), (E10)-(E13) of docs/engine_starts.md, on single
 ticks: it holds inside a minimum time whatever the costs say, charges a start's share to a
 switch, averages the advantage of running, keeps a running engine at a cruise the MG cannot
-hold, and is the law (61) itself with free starts."""
+hold (at the stop's battery power), and is the law (61) itself with free starts."""
 
 from __future__ import annotations
 
