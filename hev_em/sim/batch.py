@@ -9,14 +9,16 @@ step loop goes over the drive once; inside a step three compiled loops over the 
 * lambda: constant, or (71) with its saturation and anti-windup, the integrator per run;
 * the engine-on branch (51)-(53): the costs of the step's candidates from the drive table
   (hev_em.sim.batch_table), the least of them with the law's tie rule;
-* the engine-off branch (59), the choice (61) or (E4)-(E6), the plant's hold rules, and
-  the plant's realised flow from the table; E_s (25), fuel and start fuel, the engine state.
+* the engine-off branch (59), the choice (61) or (E4)-(E6), (E11) on the tick's own
+  advantage, the plant's hold rules, and the plant's realised flow from the table; E_s
+  (25), fuel and start fuel, the engine state.
 
-A (run, step) the table does not answer exactly, because the SOE window binds at the
-run's E_s, the chosen command is one the plant projects or falls back from, the law falls
-back, or the command breaks a minimum time, takes a row at the run's own E_s (shared with
-the runs at the same E_s) or the scalar code itself (the run's EcmsStrategy.step and
-Plant.step on its state), so every run equals its single run bit for bit (docs/batch.md).
+A (run, step) the table does not answer exactly (the SOE window binds at the run's E_s,
+the command is one the plant projects or falls back from, the law falls back, the command
+breaks a minimum time, the stop guard (E12)-(E13) keeps the engine, the law averages across
+ticks (E10)) takes a row at the run's own E_s (shared with the runs at the same E_s) or the
+scalar code itself (the run's EcmsStrategy.step and Plant.step on its state), so every run
+equals its single run bit for bit (docs/batch.md).
 """
 
 from __future__ import annotations
@@ -145,6 +147,8 @@ class _Runs:
         self.lam_max = pi_field("lambda_max_gpj", np.inf)
         rules = [StartRules.of(m.vehicle.engine) for m in ms]
         laws = [single_strategy(m, BatchRun(), table.modes).starts for m in ms]
+        self.start_laws = laws  # per vehicle: its stop guard (E12)
+        dt_min_s = float(np.min(table.demand.dt_s))
 
         def per_model(values: Sequence[float]) -> FloatArray:
             return np.asarray(values, dtype=np.float64)[self.mid]
@@ -156,6 +160,9 @@ class _Runs:
         self.stop_after = per_model([r.min_on_s - TIME_TOL_S for r in rules])  # may_stop
         self.start_after = per_model([r.min_off_s - TIME_TOL_S for r in rules])  # may_start
         self.free = np.array([r.free for r in rules])[self.mid]
+        # the kernel's law: free starts, or (E4)-(E6) on the tick's own advantage (E10)
+        kernel = [r.free or a.average_s <= dt_min_s for r, a in zip(rules, laws, strict=True)]
+        self.kernel = np.array(kernel)[self.mid]
         self.pen_stop = per_model([a.penalty_gps(EngineState(True, 0.0)) for a in laws])
         self.pen_start = per_model([a.penalty_gps(EngineState(False, 0.0)) for a in laws])
         self.plants = [Plant(m, soe0) for m in ms]
@@ -208,23 +215,29 @@ def _choose(
     lam: FloatArray,
     on: BoolArray,
     for_s: FloatArray,
+    driving: bool,
+    blocked: npt.NDArray[np.int8],
     row: Arrays,
     rc: Arrays,
     out: Arrays,
-) -> int:
-    """The law's decision for every run whose row index ri >= 0, written as the scalar code
-    is: EcmsLaw.solve_engine_on's pass (51)-(53) with its tie rule, solve_engine_off (59),
-    then decide (61) or StartAwareLaw.decide (E4)-(E6). rule_ok False: the law falls back,
-    or its command switches the engine inside a minimum time (the plant's hold rules).
-    Returns how many chosen commands have no known flow yet (NaN, `unknown`)."""
+) -> tuple[int, int]:
+    """The law's decision for every run whose row index ri >= 0, as the scalar code does it:
+    EcmsLaw.solve_engine_on's pass (51)-(53) with its tie rule, solve_engine_off (59), then
+    (61) or StartAwareLaw.decide (E4)-(E6), (E11) on the tick's own advantage. A stop while
+    driving (P_d >= 0) is kept by the guard (E12) where blocked[i] is 1 (stop_blocked at row
+    i's vehicle), taken where 0; where -1 the row is marked -2, the run pending (the caller
+    asks, then calls again). rule_ok False: the law falls back, the command switches inside a
+    minimum time, the law averages across ticks, the guard keeps it ((E13) is the scalar
+    code's) or is pending, or a run's own row asks it. Returns (how many chosen commands have
+    no known flow yet, NaN in `unknown`; how many runs are pending)."""
     on_p, on_f, on_v, fl_p, _, _, on_ok, off_p, off_fp, _, _, off_ok = row
-    free, stop_after, start_after, pen_stop, pen_start = rc
+    free, kernel, stop_after, start_after, pen_stop, pen_start = rc
     eng_out, cand_out, side_out, rule_ok, unknown = out
-    n_unknown = 0
+    n_unknown, n_pending = 0, 0
     for r in range(ri.size):
         i = ri[r]
         unknown[r] = False
-        if i < 0:
+        if i < 0 or not kernel[r]:
             eng_out[r], cand_out[r], side_out[r], rule_ok[r] = False, 0, 0, False
             continue
         lam_r, prev = lam[r], on[r]
@@ -245,21 +258,29 @@ def _choose(
         side = 1 if lam_r >= 0.0 else 0
         cost_off = -lam_r * off_p[i, side]
         may = for_s[r] >= (stop_after[r] if prev else start_after[r])
+        guarded = False
         if free[r]:
             eng = not (has_off and (not has_on or cost_off < best_c))
         elif not may:
             eng = prev if (has_on if prev else has_off) else not prev
         elif has_on and has_off:
-            stop, start = cost_off + pen_stop[r] < best_c, best_c + pen_start[r] < cost_off
-            eng = not stop if prev else start
+            g = cost_off - best_c  # (E10) with T_g <= dt: the tick's own advantage
+            eng = not g < -pen_stop[r] if prev else g > pen_start[r]  # (E5), (E4), (E11)
+            if prev and not eng and driving:  # (E12) may keep it
+                if i >= blocked.size or blocked[i] == 1:
+                    guarded = True
+                elif blocked[i] < 0:
+                    blocked[i] = -2
+                    guarded = True
+                    n_pending += 1
         else:
             eng = not has_off
         eng_out[r], cand_out[r], side_out[r] = eng, bj, side
-        rule_ok[r] = (has_on or has_off) and (eng == prev or may)
+        rule_ok[r] = (has_on or has_off) and (eng == prev or may) and not guarded
         if rule_ok[r] and np.isnan(fl_p[i, bj] if eng else off_fp[i, side]):
             unknown[r] = True
             n_unknown += 1
-    return n_unknown
+    return n_unknown, n_pending
 
 
 def _advance(
@@ -355,10 +376,11 @@ def _loop(table: DriveTable, rc: _Runs) -> BatchResult:
     rec_on = np.empty((k_steps, n), dtype=np.bool_)
     ok, ri = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.intp)
     choice: Arrays = tuple(np.empty(n, t) for t in (np.bool_, np.intp, np.intp, np.bool_, np.bool_))
-    consts = (rc.free, rc.stop_after, rc.start_after, rc.pen_stop, rc.pen_start)
+    consts = (rc.free, rc.kernel, rc.stop_after, rc.start_after, rc.pen_stop, rc.pen_start)
     pi = (rc.is_pi, rc.lam0, rc.k_p, rc.k_i, rc.soe_ref, rc.kin, rc.lam_min, rc.lam_max, rc.e_cap)
     window = (rc.e_min, rc.e_max, rc.p_s_lo, rc.p_s_hi)
     ref_sources = [(m, float(e)) for m, e in enumerate(table.reference_e_s_j)]
+    blocked = np.full((k_steps, table.n_models), -1, dtype=np.int8)  # (E12), asked lazily
     prelude, choose, advance = _kernels()
     for k, (d, row) in enumerate(zip(table.steps, table.rows, strict=True)):
         dt = d.dt_s
@@ -376,7 +398,16 @@ def _loop(table: DriveTable, rc: _Runs) -> BatchResult:
                 sources = ref_sources + points
                 for g, (_, sel) in enumerate(own):
                     ri[sel] = table.n_models + g
-        if choose(ri, lam, on, for_s, arrays, consts, choice):
+        driving, blocked_k = d.p_d_w >= 0.0, blocked[k]
+        n_unknown, n_pending = choose(
+            ri, lam, on, for_s, driving, blocked_k, arrays, consts, choice
+        )
+        if n_pending:  # the stop guard (E12) at the rows asked, then the choice again
+            for m in np.flatnonzero(blocked_k == -2).tolist():
+                e_ref = float(table.reference_e_s_j[m])
+                blocked_k[m] = rc.start_laws[m].stop_blocked(d, e_ref)
+            n_unknown, _ = choose(ri, lam, on, for_s, driving, blocked_k, arrays, consts, choice)
+        if n_unknown:
             fill_flows(table, d, row, arrays, sources, ri, choice)
         nxt = spare
         advance(ri, choice, dt, state, arrays, rc.start_fuel, (*nxt, rec_p[k], rec_f[k], ok))
