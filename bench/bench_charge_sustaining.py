@@ -8,7 +8,7 @@ validation/drives/synthetic, on each of the three vehicles. In-sample: the six b
 cycles the gains were tuned on (tools/tune_lambda.py). Per run: the end-SOE error
 |SOE(t_e) - SOE_ref|, whether SOE stayed inside [soe_min, soe_max], and the gap of the
 SOE-corrected fuel (hev_em.sim.run, mean lambda) to DP's fuel ending at SOE_ref. Drives
-where DP raises DpInfeasibleError are counted and skipped (issue 12 is fixing DP there).
+where DP does not end at SOE_ref are counted and skipped, as `hev-em validate` does.
 
 DP does not depend on the strategy, so its fuel is cached in
 bench/results/charge_sustaining_dp.json (keyed by vehicle, drive and soe_res).
@@ -83,23 +83,36 @@ def _model(vehicle: str) -> Any:
 
 
 def dp_fuel(job: tuple[str, str, float]) -> tuple[str, str, float, float | None, float]:
-    """DP's fuel ending at SOE_ref, or None where DP finds no feasible run."""
-    from hev_em.dp import DpInfeasibleError, solve_dp
+    """DP's fuel as `hev-em validate` finds it (relax=True, the same coarsening of the SOE
+    grid for long drives); None where DP does not end at SOE_ref (or raises)."""
+    from hev_em.analysis.validate import DP_AT_REF_TOL, MAX_NODE_STAGES
+    from hev_em.dp import solve_dp
     from hev_em.model.demand import demand_series
 
     vehicle, drive, soe_res = job
     model = _model(vehicle)
     demand = demand_series(model.vehicle, _cycle(drive))
+    bat = model.battery
+    res = max(soe_res, (bat.soe_max - bat.soe_min) * (demand.n_steps + 1) / MAX_NODE_STAGES)
     t0 = time.perf_counter()
+    fuel: float | None = None
     try:
-        fuel: float | None = solve_dp(model, demand, soe_res, progress=False).fuel_g
-    except DpInfeasibleError:
+        dp = solve_dp(model, demand, res, progress=False, relax=True)
+        at_ref = abs(dp.soe_end - model.vehicle.strategy.soe_ref) <= DP_AT_REF_TOL
+        if at_ref and not dp.violations:
+            fuel = dp.fuel_g
+    except Exception:  # noqa: BLE001 - a DP that cannot answer is counted as not judged
         fuel = None
     return vehicle, drive, soe_res, fuel, time.perf_counter() - t0
 
 
+#: Bumped when the DP behind the cache changes (2: relax=True and the vehicles' start costs,
+#: as `hev-em validate`), so a stale answer is never read.
+DP_CACHE_VERSION = 2
+
+
 def _key(vehicle: str, drive: str, soe_res: float) -> str:
-    return f"{vehicle}|{drive}|{soe_res:g}"
+    return f"v{DP_CACHE_VERSION}|{vehicle}|{drive}|{soe_res:g}"
 
 
 def load_dp_cache() -> dict[str, float | None]:

@@ -77,10 +77,13 @@ strategy:
   lambda_min_gpj: 0.0
   lambda_max_gpj: 2.0e-4
   # ecms-api, the adaptive PI (docs/lambda_adaptation.md (A1)-(A7)): one setting for all
-  # three cars, tuned on the six bundled cycles only (tools/tune_lambda.py, round 2)
+  # three cars, tuned on the six bundled cycles only (tools/tune_lambda.py, rounds 2 and 4)
   api_tau_s: 100.0        # (A5) K_P = T_b / tau, T_b = E_cap / P_b,max
   api_ti_s: 0.0           # (A5) no integral: the horizon estimate (A7) finds the drive's lambda
   api_horizon_s: 1800.0   # (A7) T_h, forgetting time of the charge-neutral lambda estimate
-  api_mech_share: 0.35    # (A1)-(A2) share of m v^2/2 and m g h that comes back (physics, not tuned)
+  api_mech_share: 0.35    # (A1) share of m v^2/2 that comes back (physics, not tuned)
+  api_pot_share: 0.0      # (A2) off: with no map the road ahead is as likely to rise as fall
   api_decel_mps2: 1.0     # (A1) deceleration of a typical stop
   api_height_tau_s: 900.0 # (A2) a climb's energy is expected back for ~15 min
+  api_band_soe: 0.015     # (A8) beyond this error the P term acts from the law's band edge (tuned, round 4)
+  api_band_tol: 0.1       # (A8) a band ends where P_s moves by 0.1 P_b,max

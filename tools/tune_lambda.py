@@ -35,7 +35,7 @@ import bench_charge_sustaining as bcs  # noqa: E402
 
 #: Round 1 (12 settings): tau in (75, 150, 300), t_i in (0, 600), T_h in (300, 900); J fell
 #: with tau to 75 s and was lower without the integral and at T_h 900 s. Round 2 refines
-#: there (`--round 2`, the default).
+#: there (`--round 2`).
 ROUNDS: dict[int, dict[str, tuple[float, ...]]] = {
     1: {
         "api_tau_s": (75.0, 150.0, 300.0),
@@ -49,27 +49,45 @@ ROUNDS: dict[int, dict[str, tuple[float, ...]]] = {
         "api_horizon_s": (900.0, 1800.0),
         "api_mech_share": (0.35,),
     },
+    # Round 3 (bench/results/tune_lambda_round3.md; after the engine start costs entered the
+    # vehicles, DP as `hev-em validate`) scanned tau with an at-rest bias that scored worse
+    # at every tau; that term is not in the code any more, so the round is not re-runnable.
+    # The gap is scored as the excess over ecms-pi's on the same cycle, the part lambda causes.
+    # Round 4: the band term (A8) (kappa of round 3 dropped: it scored worse at every tau).
+    4: {
+        "api_tau_s": (50.0, 100.0),
+        "api_band_soe": (0.0, 0.01, 0.015),
+        "api_band_tol": (0.1, 0.3),
+        "api_ti_s": (0.0,),
+        "api_horizon_s": (1800.0,),
+        "api_mech_share": (0.35,),
+    },
 }
 
+#: Rounds whose gap is scored against ecms-pi's on the same run (see ROUNDS[3]).
+RELATIVE_GAP_ROUNDS = (4,)
 
-def score(rows: list[bcs.Row]) -> tuple[float, float]:
-    """(J, mean gap %) of one setting over its runs."""
+
+def score(rows: list[bcs.Row], ref_gap: list[float] | None = None) -> tuple[float, float]:
+    """(J, mean gap %) of one setting over its runs; with `ref_gap` (ecms-pi's gap on the
+    same runs) the gap term is the excess over it."""
     worst, gaps = 0.0, []
-    for r in rows:
+    for i, r in enumerate(rows):
         if not r.in_window:
             return math.inf, math.inf
         worst = max(worst, r.end_err / bcs.END_BAND)
         if r.gap_pct is not None:
-            worst = max(worst, r.gap_pct / bcs.GAP_BAND_PCT)
-            gaps.append(r.gap_pct)
-    return worst, sum(gaps) / len(gaps)
+            gap = r.gap_pct - (ref_gap[i] if ref_gap is not None else 0.0)
+            worst = max(worst, gap / bcs.GAP_BAND_PCT)
+            gaps.append(gap)
+    return worst, sum(gaps) / len(gaps) if gaps else math.nan
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--soe-res", type=float, default=5e-4)
-    ap.add_argument("--round", type=int, default=2, choices=sorted(ROUNDS))
+    ap.add_argument("--round", type=int, default=4, choices=sorted(ROUNDS))
     ap.add_argument("--out", type=Path)
     args = ap.parse_args()
     grid = ROUNDS[args.round]
@@ -86,13 +104,22 @@ def main() -> None:
         for v in bcs.VEHICLES
         for c in cycles
     ]
+    ref_jobs: list[Any] = [
+        (v, c, "ecms-pi", cache[bcs._key(v, c, args.soe_res)], None)
+        for v in bcs.VEHICLES
+        for c in cycles
+    ]
     with ProcessPoolExecutor(args.jobs) as pool:
         rows = list(pool.map(bcs.run_strategy, jobs, chunksize=6))
+        ref_rows = list(pool.map(bcs.run_strategy, ref_jobs))
+    ref_gap = None
+    if args.round in RELATIVE_GAP_ROUNDS:
+        ref_gap = [r.gap_pct if r.gap_pct is not None else 0.0 for r in ref_rows]
     n = len(bcs.VEHICLES) * len(cycles)
     results = []
     for i, s in enumerate(sets):
         rs = rows[i * n : (i + 1) * n]
-        j, mean_gap = score(rs)
+        j, mean_gap = score(rs, ref_gap)
         worst_end = max(r.end_err for r in rs)
         worst_gap = max((r.gap_pct for r in rs if r.gap_pct is not None), default=math.nan)
         results.append((j, mean_gap, worst_end, worst_gap, s))
@@ -103,20 +130,25 @@ def main() -> None:
         f"{len(sets)} settings x {n} cycle-car runs, "
         f"DP at soe_res {args.soe_res:g}, {time.perf_counter() - t0:.0f} s wall. "
         "J = worst of |end SOE error| / 0.02 and gap / 1 % (lower is better).\n",
-        "| rank | tau s | t_i s | T_h s | J | worst end-SOE error | worst gap % | mean gap % |",
-        "|---|---|---|---|---|---|---|---|",
+        "| rank | tau s | t_i s | T_h s | e_b | band tol | J | worst end-SOE error | worst gap % | "
+        f"mean gap % {'over ecms-pi' if ref_gap is not None else ''} |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for k, (j, mg, we, wg, s) in enumerate(results, 1):
         lines.append(
             f"| {k} | {s['api_tau_s']:g} | {s['api_ti_s']:g} | {s['api_horizon_s']:g} | "
-            f"{j:.3f} | {we:.4f} | {wg:.2f} | {mg:.2f} |"
+            f"{s.get('api_band_soe', 0.0):g} | "
+            f"{s.get('api_band_tol', 0.1):g} | {j:.3f} | {we:.4f} | {wg:.2f} | {mg:.2f} |"
         )
     lines.append("\nPer run of the best setting (end SOE / gap %):\n")
     best = results[0][4]
     k = sets.index(best)
-    for r in rows[k * n : (k + 1) * n]:
-        gap = "DP infeasible" if r.gap_pct is None else f"{r.gap_pct:.2f} %"
-        lines.append(f"- {r.vehicle} {r.drive}: SOE end {r.soe_end:.4f}, gap {gap}")
+    for r, p in zip(rows[k * n : (k + 1) * n], ref_rows, strict=True):
+        gap = "DP not at SOE_ref" if r.gap_pct is None else f"{r.gap_pct:.2f} %"
+        pi = ""
+        if p.gap_pct is not None:
+            pi = f" (ecms-pi: SOE end {p.soe_end:.4f}, gap {p.gap_pct:.2f} %)"
+        lines.append(f"- {r.vehicle} {r.drive}: SOE end {r.soe_end:.4f}, gap {gap}{pi}")
     text = "\n".join(lines) + "\n"
     out.write_text(text)
     print("\n".join(lines[:20]))

@@ -1,11 +1,14 @@
-"""Validation over a corpus of drives: baseline, PI lambda (ecms-pi) and DP per vehicle.
+"""Validation over a corpus of drives: baseline, an online strategy and DP per vehicle.
 
 Why: the online law must stay charge-sustaining and near the DP optimum on drives it was
 not tuned on (issue 12). One row per drive x vehicle, one summary per vehicle; a drive
-that is not a cycle gets its error in its row and the run goes on.
+that is not a cycle gets its error in its row and the run goes on. The strategy is any
+name of hev_em.strategy.factory (default DEFAULT_STRATEGY, the adaptive lambda of
+docs/lambda_adaptation.md; `ecms-pi` is the paper's PI (71)); its figures are the `em_*`
+keys of a row.
 
 SOE-corrected fuel is Run.fuel_corrected_g(lambda) as Table III computes it, with the
-PI run's mean lambda (g/J) for both PI and DP, so the two are corrected alike.
+strategy run's mean lambda (g/J) for both it and DP, so the two are corrected alike.
 """
 
 from __future__ import annotations
@@ -31,6 +34,10 @@ DP_AT_REF_TOL = 1e-3
 
 #: Node-stages above which the DP grid is coarsened for a long drive (memory, time).
 MAX_NODE_STAGES = 3e7
+
+#: The online strategy validated by default: the adaptation docs/lambda_adaptation.md
+#: recommends (the paper's PI (71) stays selectable as `ecms-pi`).
+DEFAULT_STRATEGY = "ecms-api"
 
 #: The vehicles validated by default (config/).
 DEFAULT_VEHICLES = ("p_hev_midsize.yaml", "s_hev.yaml", "sp_hev.yaml")
@@ -69,7 +76,9 @@ def _label(drive: Path, roots: Sequence[Path]) -> str:
     return drive.name
 
 
-def validate_one(drive: str, vehicle: str, dp_soe_res: float) -> dict[str, Any]:
+def validate_one(
+    drive: str, vehicle: str, dp_soe_res: float, strategy: str = DEFAULT_STRATEGY
+) -> dict[str, Any]:
     """The row of one drive x vehicle; an error (a bad file, a failed run) goes in the row."""
     from hev_em.cycles import load_cycle
     from hev_em.dp import solve_dp
@@ -79,7 +88,12 @@ def validate_one(drive: str, vehicle: str, dp_soe_res: float) -> dict[str, Any]:
     from hev_em.sim.simulate import simulate
     from hev_em.strategy.factory import make_strategy
 
-    row: dict[str, Any] = {"drive": drive, "vehicle": Path(vehicle).stem, "error": None}
+    row: dict[str, Any] = {
+        "drive": drive,
+        "vehicle": Path(vehicle).stem,
+        "strategy": strategy,
+        "error": None,
+    }
     try:
         v = load_vehicle(vehicle)
         row["vehicle"] = v.name
@@ -87,7 +101,7 @@ def validate_one(drive: str, vehicle: str, dp_soe_res: float) -> dict[str, Any]:
         model = make_topology(v)
         demand = demand_series(v, cycle)
         base = simulate(model, demand, make_strategy(model, "baseline"))
-        pi = simulate(model, demand, make_strategy(model, "ecms-pi"))
+        em = simulate(model, demand, make_strategy(model, strategy))
         bat = model.battery
         res = max(dp_soe_res, (bat.soe_max - bat.soe_min) * (base.n_steps + 1) / MAX_NODE_STAGES)
         dp = solve_dp(model, demand, res, progress=False, relax=True)
@@ -95,30 +109,30 @@ def validate_one(drive: str, vehicle: str, dp_soe_res: float) -> dict[str, Any]:
         row["error"] = f"{type(exc).__name__}: {exc}".splitlines()[0]
         return row
     soe_ref = v.strategy.soe_ref
-    lam = pi.lambda_mean_gpj
-    soe = pi["soe"]
-    pi_corr = pi.fuel_corrected_g(lam)
+    lam = em.lambda_mean_gpj
+    soe = em["soe"]
+    em_corr = em.fuel_corrected_g(lam)
     dp_corr = dp.run.fuel_corrected_g(lam)
-    s = pi.summary()
+    s = em.summary()
     row.update(
         {
             "duration_s": s["duration_s"],
             "distance_km": s["distance_m"] / 1e3,
             "soe_ref": soe_ref,
-            "pi_soe_end": pi.e_s_end_j / pi.e_cap_j,
-            "pi_soe_err": abs(pi.e_s_end_j / pi.e_cap_j - soe_ref),
-            "pi_soe_min": float(soe.min()),
-            "pi_soe_max": float(soe.max()),
-            "pi_in_window": bool(
+            "em_soe_end": em.e_s_end_j / em.e_cap_j,
+            "em_soe_err": abs(em.e_s_end_j / em.e_cap_j - soe_ref),
+            "em_soe_min": float(soe.min()),
+            "em_soe_max": float(soe.max()),
+            "em_in_window": bool(
                 soe.min() >= bat.soe_min - 1e-9 and soe.max() <= bat.soe_max + 1e-9
             ),
-            "pi_lambda_mean_gpj": lam,
+            "em_lambda_mean_gpj": lam,
             "baseline_fuel_g": base.fuel_g,
-            "pi_fuel_g": pi.fuel_g,
-            "pi_fuel_corrected_g": pi_corr,
+            "em_fuel_g": em.fuel_g,
+            "em_fuel_corrected_g": em_corr,
             "dp_fuel_g": dp.fuel_g,
             "dp_fuel_corrected_g": dp_corr,
-            "gap_pct": 100.0 * (pi_corr / dp_corr - 1.0) if dp_corr > 0 else math.nan,
+            "gap_pct": 100.0 * (em_corr / dp_corr - 1.0) if dp_corr > 0 else math.nan,
             "dp_soe_end": dp.soe_end,
             "dp_soe_res": res,
             "dp_at_ref": bool(abs(dp.soe_end - soe_ref) <= DP_AT_REF_TOL and not dp.violations),
@@ -138,9 +152,10 @@ class Validation:
 
     rows: list[dict[str, Any]]
     summary: dict[str, dict[str, Any]] = field(default_factory=dict)
+    strategy: str = DEFAULT_STRATEGY
 
     def to_json(self) -> dict[str, Any]:
-        return {"rows": self.rows, "summary": self.summary}
+        return {"strategy": self.strategy, "rows": self.rows, "summary": self.summary}
 
 
 def summarise(rows: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
@@ -151,17 +166,17 @@ def summarise(rows: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
         mine = [r for r in rows if r["vehicle"] == veh]
         ok = [r for r in mine if r["error"] is None]
         judged = [r for r in ok if r["duration_s"] >= JUDGED_MIN_S and r["dp_at_ref"]]
-        within = [r for r in judged if r["pi_soe_err"] <= SOE_TOL]
+        within = [r for r in judged if r["em_soe_err"] <= SOE_TOL]
         out[veh] = {
             "drives": len(mine),
             "errors": len(mine) - len(ok),
             "dp_answered": len(ok),
             "dp_with_violations": sum(1 for r in ok if r["dp_violations"]),
             "judged": len(judged),
-            "worst_soe_err": max((r["pi_soe_err"] for r in judged), default=math.nan),
+            "worst_soe_err": max((r["em_soe_err"] for r in judged), default=math.nan),
             "worst_gap_pct": max((r["gap_pct"] for r in judged), default=math.nan),
             "share_within_0p02": len(within) / len(judged) if judged else math.nan,
-            "in_window": sum(1 for r in judged if r["pi_in_window"]),
+            "in_window": sum(1 for r in judged if r["em_in_window"]),
         }
     return out
 
@@ -172,6 +187,7 @@ def run_validation(
     *,
     roots: Sequence[Path] = (),
     dp_soe_res: float = 5e-4,
+    strategy: str = DEFAULT_STRATEGY,
     jobs: int | None = None,
     progress: Callable[[int], None] | None = None,
 ) -> Validation:
@@ -182,13 +198,14 @@ def run_validation(
     results: dict[int, dict[str, Any]] = {}
     if jobs <= 1 or len(tasks) <= 1:
         for i, (d, v) in enumerate(tasks):
-            results[i] = validate_one(d, v, dp_soe_res)
+            results[i] = validate_one(d, v, dp_soe_res, strategy)
             if progress is not None:
                 progress(1)
     else:
         with ProcessPoolExecutor(max_workers=jobs) as pool:
             futs = {
-                pool.submit(validate_one, d, v, dp_soe_res): i for i, (d, v) in enumerate(tasks)
+                pool.submit(validate_one, d, v, dp_soe_res, strategy): i
+                for i, (d, v) in enumerate(tasks)
             }
             for fut in as_completed(futs):
                 i = futs[fut]
@@ -196,13 +213,18 @@ def run_validation(
                     results[i] = fut.result()
                 except Exception as exc:  # noqa: BLE001 - a worker that died: its row says so
                     d, v = tasks[i]
-                    results[i] = {"drive": d, "vehicle": Path(v).stem, "error": repr(exc)}
+                    results[i] = {
+                        "drive": d,
+                        "vehicle": Path(v).stem,
+                        "strategy": strategy,
+                        "error": repr(exc),
+                    }
                 if progress is not None:
                     progress(1)
     rows = [results[i] for i in range(len(tasks))]
     for r in rows:
         r["drive"] = _label(Path(r["drive"]), roots)
-    return Validation(rows, summarise(rows))
+    return Validation(rows, summarise(rows), strategy)
 
 
 def _f(x: Any, fmt: str) -> str:
@@ -212,9 +234,9 @@ def _f(x: Any, fmt: str) -> str:
 def markdown(val: Validation) -> str:
     """The rows and the per-vehicle summary as markdown tables."""
     head = (
-        "| drive | vehicle | duration [s] | km | SOE end PI | abs(SOE end - ref) | SOE min | "
-        "SOE max | in window | fuel PI [g] | corr. PI [g] | fuel DP [g] | corr. DP [g] | "
-        "gap PI-DP [%] | shortfall steps | note |\n|---|---|---|---|---|---|---|---|---|---|"
+        "| drive | vehicle | duration [s] | km | SOE end EM | abs(SOE end - ref) | SOE min | "
+        "SOE max | in window | fuel EM [g] | corr. EM [g] | fuel DP [g] | corr. DP [g] | "
+        "gap EM-DP [%] | shortfall steps | note |\n|---|---|---|---|---|---|---|---|---|---|"
         "---|---|---|---|---|---|\n"
     )
     lines = []
@@ -225,16 +247,16 @@ def markdown(val: Validation) -> str:
         note = "; ".join(r["dp_violations"]) if r["dp_violations"] else ""
         lines.append(
             f"| {r['drive']} | {r['vehicle']} | {r['duration_s']:.0f} | {r['distance_km']:.2f} | "
-            f"{r['pi_soe_end']:.4f} | {r['pi_soe_err']:.4f} | {r['pi_soe_min']:.4f} | "
-            f"{r['pi_soe_max']:.4f} | {'yes' if r['pi_in_window'] else 'no'} | "
-            f"{r['pi_fuel_g']:.2f} | {r['pi_fuel_corrected_g']:.2f} | {r['dp_fuel_g']:.2f} | "
+            f"{r['em_soe_end']:.4f} | {r['em_soe_err']:.4f} | {r['em_soe_min']:.4f} | "
+            f"{r['em_soe_max']:.4f} | {'yes' if r['em_in_window'] else 'no'} | "
+            f"{r['em_fuel_g']:.2f} | {r['em_fuel_corrected_g']:.2f} | {r['dp_fuel_g']:.2f} | "
             f"{r['dp_fuel_corrected_g']:.2f} | {_f(r['gap_pct'], '+.2f')} | "
             f"{r['shortfall_steps']} | {note} |"
         )
     summ = [
         "",
         f"Summary over drives of {JUDGED_MIN_S / 60:.0f} min or more where DP ends at SOE_ref "
-        "(PI: ecms-pi; corrected fuel with the PI run's mean lambda for PI and DP):",
+        f"(EM: {val.strategy}; corrected fuel with the EM run's mean lambda for EM and DP):",
         "",
         "| vehicle | drives | errors | DP answered | judged | worst abs(SOE end - ref) | "
         "worst gap [%] | within 0.02 | in window |",
@@ -255,6 +277,7 @@ def validate_command(
     out: Path | None,
     jobs: int | None,
     dp_soe_res: float,
+    strategy: str = DEFAULT_STRATEGY,
 ) -> tuple[Validation, str]:
     """`hev-em validate`: check the arguments, run with a tqdm bar on stderr, write the
     files to `out` (validate.md, result.json, validate.png); the result and its markdown."""
@@ -262,9 +285,13 @@ def validate_command(
 
     from hev_em.model.params import load_vehicle
     from hev_em.sim.run import json_safe, write_text_atomic
+    from hev_em.strategy.factory import STRATEGIES
 
     if jobs is not None and jobs < 1:
         raise ValidateError(f"--jobs {jobs}: must be at least 1")
+    if strategy not in STRATEGIES or strategy == "baseline":
+        online = ", ".join(n for n in STRATEGIES if n != "baseline")
+        raise ValidateError(f"--strategy {strategy}: choose one of {online}")
     if not 0.0 < dp_soe_res < 0.1:
         raise ValidateError(f"--dp-resolution {dp_soe_res}: must lie in (0, 0.1)")
     roots = [Path(p) for p in paths]
@@ -279,7 +306,13 @@ def validate_command(
         load_vehicle(v)  # a bad vehicle file: ConfigError, one line, before any run
     with _bar(len(drives) * len(veh)) as tick:
         val = run_validation(
-            drives, veh, roots=roots, dp_soe_res=dp_soe_res, jobs=jobs, progress=tick
+            drives,
+            veh,
+            roots=roots,
+            dp_soe_res=dp_soe_res,
+            strategy=strategy,
+            jobs=jobs,
+            progress=tick,
         )
     md = markdown(val)
     if out is not None:
@@ -318,13 +351,13 @@ def plot_validation(val: Validation, path: Path) -> Path:
         ok = [r for r in val.rows if r["vehicle"] == veh and r["error"] is None]
         xs = [x[r["drive"]] for r in ok]
         kw = {"ls": "none", "marker": style(i).marker, "color": style(i).color, "ms": 4}
-        ax1.plot(xs, [r["pi_soe_end"] - r["soe_ref"] for r in ok], **kw, label=veh)
+        ax1.plot(xs, [r["em_soe_end"] - r["soe_ref"] for r in ok], **kw, label=veh)
         ax2.plot(xs, [r["gap_pct"] for r in ok], **kw, label=veh)
     for y in (-SOE_TOL, SOE_TOL):
         ax1.axhline(y, color="k", lw=0.6, ls="--")
     ax2.axhline(1.0, color="k", lw=0.6, ls="--")
-    ax1.set_ylabel("SOE end - SOE_ref (PI)")
-    ax2.set_ylabel("gap PI to DP [%]")
+    ax1.set_ylabel(f"SOE end - SOE_ref ({val.strategy})")
+    ax2.set_ylabel(f"gap {val.strategy} to DP [%]")
     ax2.set_xticks(range(len(drives)))
     ax2.set_xticklabels(drives, rotation=90, fontsize=5)
     ax1.set_xticks(range(len(drives)))

@@ -10,12 +10,13 @@ from hev_em.cli.common import CliError, _emit, _out_dir, _positive_float, comman
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    """Baseline, PI and DP over a corpus (hev_em.analysis.validate); exit 1 if nothing ran."""
+    """Baseline, an online strategy and DP over a corpus (hev_em.analysis.validate); exit 1
+    if nothing ran."""
     from hev_em.analysis.validate import ValidateError, validate_command
 
     try:
         val, md = validate_command(
-            args.paths, args.vehicle, _out_dir(args), args.jobs, args.dp_resolution
+            args.paths, args.vehicle, _out_dir(args), args.jobs, args.dp_resolution, args.strategy
         )
     except ValidateError as exc:
         raise CliError(str(exc)) from None
@@ -24,7 +25,9 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def _add_validate(sub: Any) -> None:
-    text = "baseline, PI lambda and DP over a corpus of drives, per vehicle"
+    from hev_em.analysis.validate import DEFAULT_STRATEGY
+
+    text = "baseline, an online strategy and DP over a corpus of drives, per vehicle"
     p = command_parser(
         sub, "validate", cmd_validate, text, "write validate.md, result.json, validate.png"
     )
@@ -32,6 +35,12 @@ def _add_validate(sub: Any) -> None:
     p.add_argument("--vehicle", action="append", metavar="YAML", help="repeatable (default: all 3)")
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
     p.add_argument("--dp-resolution", type=_positive_float, default=5e-4, help="DP SOE step")
+    p.add_argument(
+        "--strategy",
+        default=DEFAULT_STRATEGY,
+        metavar="NAME",
+        help=f"online strategy (default {DEFAULT_STRATEGY}; ecms-pi: the paper's PI (71))",
+    )
 
 
 def cmd_robustness(args: argparse.Namespace) -> int:

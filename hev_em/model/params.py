@@ -191,7 +191,10 @@ class StrategyParams(_Strict):
     api_tau_s: float = Field(default=100.0, gt=0.0, lt=1e5)  # (A5) K_P = T_b / tau
     api_ti_s: float = Field(default=0.0, ge=0.0, lt=1e6)  # (A5) integral time, 0 = P only
     api_i_max: float = Field(default=0.05, ge=0.0, le=1.0)  # (A6) integral clamp, unit SOE
-    api_mech_share: float = Field(default=0.35, ge=0.0, le=1.0)  # (A1) share of m v^2/2 + m g h
+    api_mech_share: float = Field(default=0.35, ge=0.0, le=1.0)  # (A1) share of m v^2/2
+    api_pot_share: float = Field(default=0.0, ge=0.0, le=1.0)  # (A2) share of m g h; 0 = off
+    api_band_soe: float = Field(default=0.015, ge=0.0, lt=0.5)  # (A8) e_b, unit SOE; 0 = off
+    api_band_tol: float = Field(default=0.1, gt=0.0, le=1.0)  # (A8) P_s step / P_b,max
     api_decel_mps2: float = Field(default=1.0, gt=0.0, lt=10.0)  # (A1) deceleration of a stop
     api_height_tau_s: float = Field(default=900.0, ge=0.0, lt=1e6)  # (A2) 0 = never forget
     api_horizon_s: float = Field(default=1800.0, gt=0.0, lt=1e6)  # (A7) T_h, forgetting time

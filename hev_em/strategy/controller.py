@@ -13,7 +13,7 @@ from hev_em.model.demand import Demand
 from hev_em.model.engine_state import EngineState
 from hev_em.model.topology import Topology
 from hev_em.strategy.ecms import Decision, EcmsLaw
-from hev_em.strategy.horizon import HorizonLambda
+from hev_em.strategy.horizon import HorizonLambda, deadband_gpj
 from hev_em.strategy.lambda_control import AdaptivePiLambda, ConstantLambda, PiLambda
 from hev_em.strategy.modes import Mode, ModeSet
 from hev_em.strategy.starts import StartAwareLaw
@@ -108,12 +108,19 @@ class AdaptiveEcmsStrategy:
         self.lam = loop
         self.horizon = horizon
         horizon.law = self.law  # the estimate sees the same mode set as the law
+        st, bat = plant.vehicle.strategy, plant.vehicle.battery
+        self.band_tol_w = st.api_band_tol * bat.p_b_max_w  # (A8)
 
     def step(self, d: Demand, e_s_j: float, engine: EngineState | None = None) -> Command:
         soe = self.plant.battery.soe(e_s_j)
-        lam = self.lam.update(soe, d.dt_s, d.speed_mps, d.grade, self.horizon.estimate_gpj())
+        lam_hat = self.horizon.estimate_gpj()
+        band, p_map = None, None
+        if self.lam.band_soe > 0.0:  # (A8): this step's map, shared with (A7a)
+            p_map = self.horizon.p_s_w(d, e_s_j)
+            band = deadband_gpj(self.horizon.lams_gpj, p_map, lam_hat, self.band_tol_w)
+        lam = self.lam.update(soe, d.dt_s, d.speed_mps, d.grade, lam_hat, band)
         dec: Decision = self.starts.decide(d, e_s_j, lam, engine)
-        self.horizon.observe(d, e_s_j)
+        self.horizon.observe(d, e_s_j, p_map)
         return _command(d, dec, lam)
 
     def reset(self) -> None:
@@ -184,4 +191,6 @@ def adaptive_lambda_from_config(plant: Topology) -> AdaptivePiLambda:
         decel_mps2=st.api_decel_mps2,
         g_mps2=v.chassis.g_mps2,
         height_tau_s=st.api_height_tau_s,
+        pot_mass_kg=st.api_pot_share * v.chassis.mass_kg,
+        band_soe=st.api_band_soe,
     )

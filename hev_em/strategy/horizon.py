@@ -68,10 +68,10 @@ class HorizonLambda:
             out.append(best_p)
         return out
 
-    def observe(self, d: Demand, e_s_j: float) -> None:
-        """(A7a), (A7b) for one step."""
+    def observe(self, d: Demand, e_s_j: float, p_s_w: list[float] | None = None) -> None:
+        """(A7a), (A7b) for one step (`p_s_w`: this step's map, if already computed)."""
         f = max(0.0, 1.0 - d.dt_s / self.horizon_s)
-        for j, p in enumerate(self.p_s_w(d, e_s_j)):
+        for j, p in enumerate(self.p_s_w(d, e_s_j) if p_s_w is None else p_s_w):
             self.b_j[j] = self.b_j[j] * f + p * d.dt_s
         self.w_s = self.w_s * f + d.dt_s
 
@@ -92,3 +92,29 @@ class HorizonLambda:
                     root = lams[j] + (lams[j + 1] - lams[j]) * -b[j] / (b[j + 1] - b[j])
                     break
         return (self.w_s * root + self.prior_s * self.lambda0_gpj) / (self.w_s + self.prior_s)
+
+
+def deadband_gpj(
+    lams_gpj: list[float], p_s_w: list[float], lambda_gpj: float, tol_w: float
+) -> tuple[float, float]:
+    """(A8): the lambdas below and above `lambda_gpj` where this step's law leaves the
+    battery power it has at `lambda_gpj` by more than tol_w (each the midpoint between the
+    last grid lambda inside and the first outside; the grid's end if it never leaves).
+
+    A law with a continuous optimum moves P_s with every lambda and has no band; a
+    bang-bang law (the P-HEV's: -5 kW, 0, +4.3 kW) keeps P_s over a wide lambda interval.
+    """
+    n = len(lams_gpj)
+    k = min(range(n), key=lambda j: abs(lams_gpj[j] - lambda_gpj))
+    p0 = p_s_w[k]
+    hi = lams_gpj[-1]
+    for j in range(k, n - 1):
+        if abs(p_s_w[j + 1] - p0) > tol_w:
+            hi = 0.5 * (lams_gpj[j] + lams_gpj[j + 1])
+            break
+    lo = lams_gpj[0]
+    for j in range(k, 0, -1):
+        if abs(p_s_w[j - 1] - p0) > tol_w:
+            lo = 0.5 * (lams_gpj[j] + lams_gpj[j - 1])
+            break
+    return min(lo, lambda_gpj), max(hi, lambda_gpj)

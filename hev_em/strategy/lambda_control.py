@@ -102,13 +102,15 @@ class AdaptivePiLambda:
     decel_mps2: float  # (A1): deceleration of a typical stop
     g_mps2: float
     height_tau_s: float  # (A2): the valley follows the road up with this time constant
+    pot_mass_kg: float = 0.0  # (A2): s_p * m, the mass whose potential energy comes back; 0 = off
+    band_soe: float = 0.0  # (A8): |e| beyond which the P term acts from the law's band edge
     height_m: float = 0.0  # h_k from grade and speed, relative to the start
     valley_m: float = 0.0  # h_v,k: the low point the road is expected to come back to
     integral_s: float = 0.0  # I_k, unit SOE * s
 
     def reference(self, speed_mps: float) -> float:
         """(A3): SOE_ref lowered by the mechanical energy that regeneration may return."""
-        e_rec_j = self.kinetic_return_j(speed_mps) + self.share_mass_kg * self.g_mps2 * (
+        e_rec_j = self.kinetic_return_j(speed_mps) + self.pot_mass_kg * self.g_mps2 * (
             self.height_m - self.valley_m
         )
         return min(max(self.soe_ref - e_rec_j / self.e_cap_j, self.soe_lo), self.soe_hi)
@@ -137,6 +139,7 @@ class AdaptivePiLambda:
         speed_mps: float = 0.0,
         grade: float = 0.0,
         lambda_hat_gpj: float | None = None,
+        band_gpj: tuple[float, float] | None = None,
     ) -> float:
         """lambda_k (A4)-(A6) around lambda_hat (A7; lambda0 if None); then advances the
         integrator, the height and the valley by one step."""
@@ -144,6 +147,13 @@ class AdaptivePiLambda:
         i_term = self.integral_s / self.t_i_s if self.t_i_s > 0.0 else 0.0
         base = self.lambda0_gpj if lambda_hat_gpj is None else lambda_hat_gpj
         raw = base * (1.0 + self.k_p * (e + i_term))
+        if band_gpj is not None and self.band_soe > 0.0:
+            # (A8): beyond +-band_soe the P term acts from the band's edge, so an error the
+            # law's deadband would swallow still moves the battery.
+            if e > self.band_soe:
+                raw = max(raw, band_gpj[1] * (1.0 + self.k_p * (e - self.band_soe)))
+            elif e < -self.band_soe:
+                raw = min(raw, band_gpj[0] * (1.0 + self.k_p * (e + self.band_soe)))
         lam = min(max(raw, self.lambda_min_gpj), self.lambda_max_gpj)
         winding_up = (raw > self.lambda_max_gpj and e > 0.0) or (
             raw < self.lambda_min_gpj and e < 0.0

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from hev_em.analysis.validate import (
+    DEFAULT_STRATEGY,
     collect_drives,
     default_vehicle_paths,
     markdown,
@@ -60,16 +61,16 @@ def test_rows_summary_and_a_bad_file(corpus: Path) -> None:
     assert rows["c_bad.csv"]["error"] and "Cycle" in rows["c_bad.csv"]["error"]
     good = rows["b_long.csv"]
     assert good["error"] is None and good["duration_s"] == pytest.approx(660.0)
-    assert good["pi_soe_err"] == pytest.approx(abs(good["pi_soe_end"] - good["soe_ref"]))
-    lam = good["pi_lambda_mean_gpj"]
+    assert good["em_soe_err"] == pytest.approx(abs(good["em_soe_end"] - good["soe_ref"]))
+    lam = good["em_lambda_mean_gpj"]
     assert good["dp_fuel_corrected_g"] > 0.0 and lam > 0.0
-    expected_gap = 100.0 * (good["pi_fuel_corrected_g"] / good["dp_fuel_corrected_g"] - 1.0)
+    expected_gap = 100.0 * (good["em_fuel_corrected_g"] / good["dp_fuel_corrected_g"] - 1.0)
     assert good["gap_pct"] == pytest.approx(expected_gap)
     assert good["dp_at_ref"] and good["shortfall_steps"] == 0
     (summ,) = val.summary.values()
     assert summ["drives"] == 3 and summ["errors"] == 1 and summ["dp_answered"] == 2
     assert summ["judged"] == 1  # the 200-s drive is too short to judge
-    assert summ["worst_soe_err"] == good["pi_soe_err"]
+    assert summ["worst_soe_err"] == good["em_soe_err"]
     md = markdown(val)
     assert "c_bad.csv" in md and "| b_long.csv | p_hev_midsize |" in md
 
@@ -90,13 +91,36 @@ def test_cli_writes_json_markdown_and_figure(
 
 @pytest.mark.parametrize(
     "argv",
-    [["validate", "/nonexistent/dir"], ["validate", ".", "--jobs", "0"], ["validate"]],
+    [
+        ["validate", "/nonexistent/dir"],
+        ["validate", ".", "--jobs", "0"],
+        ["validate"],
+        ["validate", ".", "--strategy", "no-such-law"],
+        ["validate", ".", "--strategy", "baseline"],
+    ],
 )
 def test_cli_bad_arguments_exit_2(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as exc:
         raise SystemExit(main(argv))
     assert exc.value.code == 2
     assert "Traceback" not in capsys.readouterr().err
+
+
+def test_strategy_is_selectable_and_named_in_rows_and_markdown(corpus: Path) -> None:
+    """--strategy: the paper's PI (71) and the default adaptation give their own rows."""
+    drive = [corpus / "b_long.csv"]
+    runs = {
+        name: run_validation(drive, [Path(P_HEV)], dp_soe_res=2e-3, jobs=1, strategy=name)
+        for name in ("ecms-pi", DEFAULT_STRATEGY)
+    }
+    for name, val in runs.items():
+        (row,) = val.rows
+        assert row["strategy"] == name and val.to_json()["strategy"] == name
+        assert f"(EM: {name};" in markdown(val)
+    assert DEFAULT_STRATEGY != "ecms-pi"
+    a, b = (runs[n].rows[0] for n in ("ecms-pi", DEFAULT_STRATEGY))
+    assert a["em_lambda_mean_gpj"] != b["em_lambda_mean_gpj"]
+    assert a["dp_fuel_g"] == b["dp_fuel_g"]  # DP does not depend on the strategy
 
 
 def test_cli_only_bad_files_exit_1(corpus: Path) -> None:
@@ -109,7 +133,7 @@ def test_extreme_drives_get_pi_and_dp_answers(drive: str) -> None:
     for vehicle in default_vehicle_paths():
         row = validate_one(str(EXTREME / drive), str(vehicle), 2e-3)
         assert row["error"] is None, row["error"]
-        assert row["dp_fuel_g"] > 0.0 and row["pi_fuel_g"] > 0.0
+        assert row["dp_fuel_g"] > 0.0 and row["em_fuel_g"] > 0.0
         if drive != "grade_40pct.csv":  # the grade is slow enough for two of the cars
             assert row["shortfall_steps"] > 0 and row["dp_shortfall_steps"] > 0
             assert row["shortfall_energy_j"] > 0.0

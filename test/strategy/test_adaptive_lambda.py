@@ -13,7 +13,7 @@ from hev_em.model.params import load_vehicle
 from hev_em.sim.simulate import simulate
 from hev_em.strategy.controller import AdaptiveEcmsStrategy, adaptive_lambda_from_config
 from hev_em.strategy.factory import STRATEGIES, make_strategy
-from hev_em.strategy.horizon import HorizonLambda
+from hev_em.strategy.horizon import HorizonLambda, deadband_gpj
 from hev_em.strategy.lambda_control import AdaptivePiLambda
 
 CONFIG = Path(__file__).resolve().parents[2] / "config"
@@ -25,7 +25,7 @@ def loop(**kw: float) -> AdaptivePiLambda:
         lambda0_gpj=7e-5, soe_ref=0.75, soe_lo=0.45, soe_hi=0.85, lambda_min_gpj=0.0,
         lambda_max_gpj=2e-4, e_cap_j=2e6, k_p=2.0, t_i_s=600.0, i_max=0.05,
         share_mass_kg=0.35 * 1450, p_b_max_w=5000.0, decel_mps2=1.0, g_mps2=9.81,
-        height_tau_s=900.0,
+        height_tau_s=900.0, pot_mass_kg=0.35 * 1450,
     )  # fmt: skip
     args.update(kw)
     return AdaptivePiLambda(**args)  # type: ignore[arg-type]
@@ -107,3 +107,55 @@ def test_ecms_api_sustains_the_s_hev_charge_on_bundled_cycles(cycle: str) -> Non
     soe = run["soe"]
     assert abs(soe[-1] - model.vehicle.strategy.soe_ref) <= 0.02
     assert model.battery.soe_min <= soe.min() and soe.max() <= model.battery.soe_max
+
+
+def test_potential_term_is_off_in_the_vehicles() -> None:
+    """(A2) off by default (api_pot_share 0): a climb leaves the reference at SOE_ref."""
+    model = make_topology(load_vehicle(CONFIG / "p_hev_midsize.yaml"))
+    lp = adaptive_lambda_from_config(model)
+    assert lp.pot_mass_kg == 0.0
+    for _ in range(100):
+        lp.update(0.75, 1.0, 10.0, 0.05)
+    assert lp.height_m > 40.0 and lp.reference(0.0) == lp.soe_ref
+
+
+def test_deadband_of_a_bang_bang_map_and_of_a_smooth_one() -> None:
+    """(A8): the band is where P_s stays within tol of its value at lambda; none if P_s
+    moves at every grid step."""
+    lams = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
+    bang = [-5000.0, -5000.0, 0.0, 0.0, 0.0, 4300.0]
+    assert deadband_gpj(lams, bang, 3.4, 500.0) == (2.5, 5.5)
+    smooth = [-3000.0, -1500.0, 0.0, 1500.0, 3000.0, 4500.0]
+    assert deadband_gpj(lams, smooth, 3.0, 500.0) == (2.5, 3.5)
+    flat = [0.0] * 6
+    assert deadband_gpj(lams, flat, 3.0, 500.0) == (1.0, 6.0)  # the grid's ends
+
+
+def test_band_term_acts_from_the_band_edge_beyond_e_b() -> None:
+    """(A8): |e| <= e_b: the plain P term; beyond, lambda starts from the band's edge."""
+    lp = loop(t_i_s=0.0, band_soe=0.015, share_mass_kg=0.0)
+    band = (4e-5, 9e-5)
+    inside = lp.update(0.74, 1.0, lambda_hat_gpj=7e-5, band_gpj=band)  # e = 0.01
+    assert inside == pytest.approx(7e-5 * (1 + 2.0 * 0.01))
+    low = lp.update(0.72, 1.0, lambda_hat_gpj=7e-5, band_gpj=band)  # e = 0.03: charge
+    assert low == pytest.approx(9e-5 * (1 + 2.0 * 0.015))
+    high = lp.update(0.78, 1.0, lambda_hat_gpj=7e-5, band_gpj=band)  # e = -0.03: discharge
+    assert high == pytest.approx(4e-5 * (1 - 2.0 * 0.015))
+    off = loop(t_i_s=0.0, band_soe=0.0, share_mass_kg=0.0)
+    assert off.update(0.72, 1.0, lambda_hat_gpj=7e-5, band_gpj=band) == pytest.approx(
+        7e-5 * (1 + 2.0 * 0.03)
+    )
+
+
+def test_ecms_api_sustains_the_p_hev_charge_in_sample() -> None:
+    """In-sample (round 4): with (A8) the P-HEV ends NEDC and UDDS within 0.02 of SOE_ref;
+    without it (e_b = 0) NEDC ends 0.028 high."""
+    v = load_vehicle(CONFIG / "p_hev_midsize.yaml")
+    for cycle in ("nedc", "udds"):
+        model = make_topology(v)
+        run = simulate(model, demand_series(v, load_cycle(cycle)), make_strategy(model, "ecms-api"))
+        assert abs(run["soe"][-1] - v.strategy.soe_ref) <= 0.02, cycle
+    off = v.model_copy(update={"strategy": v.strategy.model_copy(update={"api_band_soe": 0.0})})
+    model = make_topology(off)
+    run = simulate(model, demand_series(off, load_cycle("nedc")), make_strategy(model, "ecms-api"))
+    assert run["soe"][-1] - v.strategy.soe_ref > 0.02

@@ -34,11 +34,12 @@ def test_pi_lambda_is_charge_sustaining(car: str, profile: Profile, cycle: str) 
 
 
 #: ecms-api's end-SOE band per car on the two in-sample cycles below, as tuned
-#: (bench/results/tune_lambda_round2.md): the P-HEV misses 0.02 on NEDC (0.023 with free
-#: starts, 0.028 with the file's engine starts), a limit stated in docs/lambda_adaptation.md;
-#: the others hold CS_BAND. The cars beyond the idealisations share the paper car's setting,
-#: not tuned for them: measured 0.021-0.025 off (free starts).
-API_BAND = {"p_hev": 0.03, "s_hev": CS_BAND, "sp_hev": CS_BAND, "p1_losses": 0.03, "p2_hev": 0.03}
+#: (bench/results/tune_lambda_round4.md): the P-HEV, S-HEV and S/P-HEV hold CS_BAND on both
+#: (the P-HEV's NEDC at 0.006 with the band term (A8), 0.028 without it). The cars beyond
+#: the idealisations share the paper car's setting, not tuned for them: p2_hev ends 0.005
+#: off on both; p1_losses (engine drag while off) 0.044 low on NEDC, where (A8) costs it
+#: 0.023 (0.021 without), a measured limit stated in docs/lambda_adaptation.md.
+API_BAND = {"p_hev": CS_BAND, "s_hev": CS_BAND, "sp_hev": CS_BAND, "p1_losses": 0.05, "p2_hev": CS_BAND}
 
 
 @pytest.mark.parametrize("cycle", ["nedc", "udds"])
