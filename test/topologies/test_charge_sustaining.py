@@ -39,7 +39,13 @@ def test_pi_lambda_is_charge_sustaining(car: str, profile: Profile, cycle: str) 
 #: the idealisations share the paper car's setting, not tuned for them: p2_hev ends 0.005
 #: off on both; p1_losses (engine drag while off) 0.044 low on NEDC, where (A8) costs it
 #: 0.023 (0.021 without), a measured limit stated in docs/lambda_adaptation.md.
-API_BAND = {"p_hev": CS_BAND, "s_hev": CS_BAND, "sp_hev": CS_BAND, "p1_losses": 0.05, "p2_hev": CS_BAND}
+API_BAND = {
+    "p_hev": CS_BAND,
+    "s_hev": CS_BAND,
+    "sp_hev": CS_BAND,
+    "p1_losses": 0.05,
+    "p2_hev": CS_BAND,
+}
 
 
 @pytest.mark.parametrize("cycle", ["nedc", "udds"])
