@@ -1,6 +1,6 @@
 """Tune the adaptive PI lambda (ecms-api) on the six bundled cycles only, all three cars.
 
-    source env.sh && python tools/tune_lambda.py [--jobs 2] [--out bench/results/tune_lambda.md]
+    source env.sh && python tools/tune_lambda.py [--round 4] [--jobs 2] [--out FILE.md]
 
 One set of dimensionless settings for every car (docs/lambda_adaptation.md, (A5)): a grid
 over the closed-loop time tau, the integral time t_i and the horizon T_h of the lambda
@@ -10,11 +10,14 @@ Each set runs the 18 cycle x car pairs; its score is the worst normalised miss
 
     J = max over runs of max(|SOE(t_e) - SOE_ref| / 0.02, gap_to_DP / 1 %)
 
-(DP where it is feasible; a run leaving the SOE window scores infinity), ties broken by the
-mean gap. The minimax keeps the largest margin to the bands of issue 12 in-sample, which is
-what is asked to carry over to drives not seen. The validation corpus is never read here.
-The grade settings (height_tau, guard) cannot be tuned on flat cycles: they are set from
-physics (docs/lambda_adaptation.md) and are not searched.
+(DP as `hev-em validate` computes it, where it ends at SOE_ref; a run leaving the SOE window
+scores infinity), ties broken by the mean gap. From round 4 on the gap term is the excess
+over ecms-pi's gap on the same cycle and car: both laws pay the vehicles' engine start costs,
+which the lambda loop does not decide. The minimax keeps the largest margin to the bands of
+issue 12 in-sample, which is what is asked to carry over to drives not seen. The validation
+corpus is never read here.
+The grade settings (the potential share, height_tau, guard) cannot be tuned on flat cycles:
+they are set by argument (docs/lambda_adaptation.md) and are not searched.
 """
 
 from __future__ import annotations
@@ -129,7 +132,9 @@ def main() -> None:
         f"`python tools/tune_lambda.py --round {args.round}`: "
         f"{len(sets)} settings x {n} cycle-car runs, "
         f"DP at soe_res {args.soe_res:g}, {time.perf_counter() - t0:.0f} s wall. "
-        "J = worst of |end SOE error| / 0.02 and gap / 1 % (lower is better).\n",
+        "J = worst of |end SOE error| / 0.02 and gap / 1 % (lower is better"
+        + ("; gap minus ecms-pi's on the same run" if ref_gap is not None else "")
+        + ").\n",
         "| rank | tau s | t_i s | T_h s | e_b | band tol | J | worst end-SOE error | worst gap % | "
         f"mean gap % {'over ecms-pi' if ref_gap is not None else ''} |",
         "|---|---|---|---|---|---|---|---|---|---|",
