@@ -76,7 +76,7 @@ strategy:
   kinetic_share: 0.35     # SOE_ref lowered by 35 % of the kinetic energy (m v^2/2 / E_cap): what braking returns (extension of (71), 0 = off)
   lambda_min_gpj: 0.0
   lambda_max_gpj: 2.0e-4
-  # ecms-api, the adaptive PI (docs/lambda_adaptation.md (A1)-(A7)): one setting for all
+  # ecms-api, the adaptive PI (docs/lambda_adaptation.md (A1)-(A8)): one setting for all
   # three cars, tuned on the six bundled cycles only (tools/tune_lambda.py, rounds 2 and 4)
   api_tau_s: 100.0        # (A5) K_P = T_b / tau, T_b = E_cap / P_b,max
   api_ti_s: 0.0           # (A5) no integral: the horizon estimate (A7) finds the drive's lambda

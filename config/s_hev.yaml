@@ -128,7 +128,7 @@ strategy:
   kinetic_share: 0.0      # off: the pack takes a 120 km/h stop (0.83 MJ, 60 % recovered) within 5 % SOE; 0.25 made the end SOE no better here
   lambda_min_gpj: 0.0
   lambda_max_gpj: 2.0e-4
-  # ecms-api, the adaptive PI (docs/lambda_adaptation.md (A1)-(A7)): one setting for all
+  # ecms-api, the adaptive PI (docs/lambda_adaptation.md (A1)-(A8)): one setting for all
   # three cars, tuned on the six bundled cycles only (tools/tune_lambda.py, rounds 2 and 4)
   api_tau_s: 100.0        # (A5) K_P = T_b / tau, T_b = E_cap / P_b,max
   api_ti_s: 0.0           # (A5) no integral: the horizon estimate (A7) finds the drive's lambda

@@ -186,7 +186,7 @@ class StrategyParams(_Strict):
     kinetic_share: float = Field(default=0.0, ge=0.0, le=1.0)  # SOE_ref lowered by this share of KE
     lambda_min_gpj: float = Field(default=0.0, ge=0.0, lt=1e-3)
     lambda_max_gpj: float = Field(default=2.0e-4, gt=0.0, lt=1e-3)
-    # The adaptive PI of `ecms-api` (docs/lambda_adaptation.md, (A1)-(A7)); times in s and
+    # The adaptive PI of `ecms-api` (docs/lambda_adaptation.md, (A1)-(A8)); times in s and
     # shares, one setting for every car (the horizon map (A7) supplies each car's gain).
     api_tau_s: float = Field(default=100.0, gt=0.0, lt=1e5)  # (A5) K_P = T_b / tau
     api_ti_s: float = Field(default=0.0, ge=0.0, lt=1e6)  # (A5) integral time, 0 = P only

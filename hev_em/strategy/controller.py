@@ -90,7 +90,7 @@ class EcmsStrategy:
 
 
 class AdaptiveEcmsStrategy:
-    """ecms-api: the law (61) with the adaptive PI (A1)-(A6) around the horizon estimate
+    """ecms-api: the law (61) with the adaptive PI (A1)-(A6), (A8) around the horizon estimate
     lambda_hat (A7) (docs/lambda_adaptation.md)."""
 
     name = "ecms-api"
@@ -169,7 +169,7 @@ def pi_lambda_from_config(plant: Topology) -> PiLambda:
 
 
 def adaptive_lambda_from_config(plant: Topology) -> AdaptivePiLambda:
-    """The SOE loop (A1)-(A6) from the vehicle's strategy section, its pack and chassis.
+    """The SOE loop (A1)-(A6), (A8) from the vehicle's strategy section, its pack and chassis.
 
     K_P = T_b / tau with T_b = E_cap / P_b,max (A5): the same tau serves every car.
     """

@@ -77,14 +77,16 @@ class PiLambda:
 
 @dataclass
 class AdaptivePiLambda:
-    """The SOE loop of `ecms-api` (docs/lambda_adaptation.md, eq. (A1)-(A6)).
+    """The SOE loop of `ecms-api` (docs/lambda_adaptation.md, eq. (A1)-(A6), (A8)).
 
-    Beside the paper's (71) it changes three things, each for a reason a new drive needs:
-    the reference accounts for the mechanical energy braking will give back (A1)-(A3); the
-    PI trims the horizon estimate lambda_hat (A7) instead of a fixed lambda0, with a gain
-    set by a time constant made dimensionless by the pack's T_b = E_cap / P_b,max (A5), so
-    one setting fits every car; and the integral is clamped (A6) so a long climb or a full
-    pack cannot wind it up.
+    Beside the paper's (71) it changes four things, each for a reason a new drive needs:
+    the reference accounts for the kinetic energy braking will give back (A1)-(A3) (the
+    potential term (A2) is there but off in the vehicles); the PI trims the horizon estimate
+    lambda_hat (A7) instead of a fixed lambda0, with a gain set by a time constant made
+    dimensionless by the pack's T_b = E_cap / P_b,max (A5), so one setting fits every car;
+    beyond an error band_soe the P term starts from the edge of the law's own deadband
+    (A8), so an error the law would swallow still moves the battery; and the integral is
+    clamped (A6) so a long climb or a full pack cannot wind it up.
     """
 
     lambda0_gpj: float
