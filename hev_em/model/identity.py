@@ -45,6 +45,9 @@ OMITTED_AT_DEFAULT: tuple[tuple[str, str, object], ...] = (
     ("engine", "min_off_s", EngineParams.model_fields["min_off_s"].default),
     ("strategy", "start_share", StrategyParams.model_fields["start_share"].default),
     ("strategy", "start_horizon_s", StrategyParams.model_fields["start_horizon_s"].default),
+    ("strategy", "api_pot_share", StrategyParams.model_fields["api_pot_share"].default),
+    ("strategy", "api_band_soe", StrategyParams.model_fields["api_band_soe"].default),
+    ("strategy", "api_band_tol", StrategyParams.model_fields["api_band_tol"].default),
 )
 
 
