@@ -16,6 +16,8 @@ import json
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+from pydantic import BaseModel
+
 from hev_em.model.params import (
     ConfigError,
     EngineParams,
@@ -35,20 +37,22 @@ SHORT = 12
 
 #: Keys added after the first recordings, left out of the canonical form while they hold
 #: their default (the paper's idealisation), so a vehicle that does not use them keeps the
-#: identity it was recorded with (docs/idealisations.md): (section or "", key, default).
-OMITTED_AT_DEFAULT: tuple[tuple[str, str, object], ...] = (
-    ("", "layout", VehicleParams.model_fields["layout"].default),
-    ("engine", "drag_when_off", EngineParams.model_fields["drag_when_off"].default),
-    ("transmission", "efficiency", TransmissionParams.model_fields["efficiency"].default),
-    ("engine", "start_fuel_g", EngineParams.model_fields["start_fuel_g"].default),
-    ("engine", "min_on_s", EngineParams.model_fields["min_on_s"].default),
-    ("engine", "min_off_s", EngineParams.model_fields["min_off_s"].default),
-    ("strategy", "start_share", StrategyParams.model_fields["start_share"].default),
-    ("strategy", "start_horizon_s", StrategyParams.model_fields["start_horizon_s"].default),
-    ("strategy", "start_average_s", StrategyParams.model_fields["start_average_s"].default),
-    ("strategy", "api_pot_share", StrategyParams.model_fields["api_pot_share"].default),
-    ("strategy", "api_band_soe", StrategyParams.model_fields["api_band_soe"].default),
-    ("strategy", "api_band_tol", StrategyParams.model_fields["api_band_tol"].default),
+#: identity it was recorded with (docs/idealisations.md): section ("" the top level) ->
+#: its model and keys; OMITTED_AT_DEFAULT lists them as (section, key, default).
+_ADDED_KEYS: dict[str, tuple[type[BaseModel], tuple[str, ...]]] = {
+    "": (VehicleParams, ("layout",)),
+    "engine": (EngineParams, ("drag_when_off", "start_fuel_g", "min_on_s", "min_off_s")),
+    "transmission": (TransmissionParams, ("efficiency",)),
+    "strategy": (
+        StrategyParams,
+        ("start_share", "start_horizon_s", "start_average_s")
+        + ("api_pot_share", "api_band_soe", "api_band_tol"),
+    ),
+}
+OMITTED_AT_DEFAULT: tuple[tuple[str, str, object], ...] = tuple(
+    (section, key, model.model_fields[key].default)
+    for section, (model, keys) in _ADDED_KEYS.items()
+    for key in keys
 )
 
 
