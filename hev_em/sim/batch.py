@@ -15,10 +15,10 @@ step loop goes over the drive once; inside a step three compiled loops over the 
 
 A (run, step) the table does not answer exactly (the SOE window binds at the run's E_s,
 the command is one the plant projects or falls back from, the law falls back, the command
-breaks a minimum time, the stop guard (E12)-(E13) keeps the engine, the law averages across
-ticks (E10)) takes a row at the run's own E_s (shared with the runs at the same E_s) or the
-scalar code itself (the run's EcmsStrategy.step and Plant.step on its state), so every run
-equals its single run bit for bit (docs/batch.md).
+breaks a minimum time, the law averages across ticks (E10)) takes a row at the run's own
+E_s (shared with the runs at the same E_s) or the scalar code itself (the run's
+EcmsStrategy.step and Plant.step on its state), so every run equals its single run bit for
+bit (docs/batch.md).
 """
 
 from __future__ import annotations
@@ -147,7 +147,6 @@ class _Runs:
         self.lam_max = pi_field("lambda_max_gpj", np.inf)
         rules = [StartRules.of(m.vehicle.engine) for m in ms]
         laws = [single_strategy(m, BatchRun(), table.modes).starts for m in ms]
-        self.start_laws = laws  # per vehicle: its stop guard (E12)
         dt_min_s = float(np.min(table.demand.dt_s))
 
         def per_model(values: Sequence[float]) -> FloatArray:
@@ -215,25 +214,20 @@ def _choose(
     lam: FloatArray,
     on: BoolArray,
     for_s: FloatArray,
-    driving: bool,
-    blocked: npt.NDArray[np.int8],
     row: Arrays,
     rc: Arrays,
     out: Arrays,
-) -> tuple[int, int]:
+) -> int:
     """The law's decision for every run whose row index ri >= 0, as the scalar code does it:
     EcmsLaw.solve_engine_on's pass (51)-(53) with its tie rule, solve_engine_off (59), then
-    (61) or StartAwareLaw.decide (E4)-(E6), (E11) on the tick's own advantage. A stop while
-    driving (P_d >= 0) is kept by the guard (E12) where blocked[i] is 1 (stop_blocked at row
-    i's vehicle), taken where 0; where -1 the row is marked -2, the run pending (the caller
-    asks, then calls again). rule_ok False: the law falls back, the command switches inside a
-    minimum time, the law averages across ticks, the guard keeps it ((E13) is the scalar
-    code's) or is pending, or a run's own row asks it. Returns (how many chosen commands have
-    no known flow yet, NaN in `unknown`; how many runs are pending)."""
+    (61) or StartAwareLaw.decide (E4)-(E6), (E11) on the tick's own advantage. rule_ok False:
+    the law falls back, the command switches inside a minimum time, the law averages across
+    ticks, or a run's own row asks it. Returns how many chosen commands have no known flow
+    yet (NaN in `unknown`)."""
     on_p, on_f, on_v, fl_p, _, _, on_ok, off_p, off_fp, _, _, off_ok = row
     free, kernel, stop_after, start_after, pen_stop, pen_start = rc
     eng_out, cand_out, side_out, rule_ok, unknown = out
-    n_unknown, n_pending = 0, 0
+    n_unknown = 0
     for r in range(ri.size):
         i = ri[r]
         unknown[r] = False
@@ -258,7 +252,6 @@ def _choose(
         side = 1 if lam_r >= 0.0 else 0
         cost_off = -lam_r * off_p[i, side]
         may = for_s[r] >= (stop_after[r] if prev else start_after[r])
-        guarded = False
         if free[r]:
             eng = not (has_off and (not has_on or cost_off < best_c))
         elif not may:
@@ -266,21 +259,14 @@ def _choose(
         elif has_on and has_off:
             g = cost_off - best_c  # (E10) with T_g <= dt: the tick's own advantage
             eng = not g < -pen_stop[r] if prev else g > pen_start[r]  # (E5), (E4), (E11)
-            if prev and not eng and driving:  # (E12) may keep it
-                if i >= blocked.size or blocked[i] == 1:
-                    guarded = True
-                elif blocked[i] < 0:
-                    blocked[i] = -2
-                    guarded = True
-                    n_pending += 1
         else:
             eng = not has_off
         eng_out[r], cand_out[r], side_out[r] = eng, bj, side
-        rule_ok[r] = (has_on or has_off) and (eng == prev or may) and not guarded
+        rule_ok[r] = (has_on or has_off) and (eng == prev or may)
         if rule_ok[r] and np.isnan(fl_p[i, bj] if eng else off_fp[i, side]):
             unknown[r] = True
             n_unknown += 1
-    return n_unknown, n_pending
+    return n_unknown
 
 
 def _advance(
@@ -380,7 +366,6 @@ def _loop(table: DriveTable, rc: _Runs) -> BatchResult:
     pi = (rc.is_pi, rc.lam0, rc.k_p, rc.k_i, rc.soe_ref, rc.kin, rc.lam_min, rc.lam_max, rc.e_cap)
     window = (rc.e_min, rc.e_max, rc.p_s_lo, rc.p_s_hi)
     ref_sources = [(m, float(e)) for m, e in enumerate(table.reference_e_s_j)]
-    blocked = np.full((k_steps, table.n_models), -1, dtype=np.int8)  # (E12), asked lazily
     prelude, choose, advance = _kernels()
     for k, (d, row) in enumerate(zip(table.steps, table.rows, strict=True)):
         dt = d.dt_s
@@ -398,15 +383,7 @@ def _loop(table: DriveTable, rc: _Runs) -> BatchResult:
                 sources = ref_sources + points
                 for g, (_, sel) in enumerate(own):
                     ri[sel] = table.n_models + g
-        driving, blocked_k = d.p_d_w >= 0.0, blocked[k]
-        n_unknown, n_pending = choose(
-            ri, lam, on, for_s, driving, blocked_k, arrays, consts, choice
-        )
-        if n_pending:  # the stop guard (E12) at the rows asked, then the choice again
-            for m in np.flatnonzero(blocked_k == -2).tolist():
-                e_ref = float(table.reference_e_s_j[m])
-                blocked_k[m] = rc.start_laws[m].stop_blocked(d, e_ref)
-            n_unknown, _ = choose(ri, lam, on, for_s, driving, blocked_k, arrays, consts, choice)
+        n_unknown = choose(ri, lam, on, for_s, arrays, consts, choice)
         if n_unknown:
             fill_flows(table, d, row, arrays, sources, ri, choice)
         nxt = spare

@@ -138,7 +138,7 @@ def _command(d: Demand, dec: Decision, lam: float) -> Command:
 
 
 def _start_law(law: EcmsLaw) -> StartAwareLaw:
-    """(E4)-(E6), (E10)-(E13) around the law, with the settings of the vehicle's strategy
+    """(E4)-(E6), (E10)-(E11) around the law, with the settings of the vehicle's strategy
     section."""
     st = law.plant.vehicle.strategy
     return StartAwareLaw(law, st.start_horizon_s, st.start_share, st.start_average_s)

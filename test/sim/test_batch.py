@@ -20,7 +20,6 @@ from hev_em.sim.batch import BatchResult, BatchRun, lambda_sweep, simulate_batch
 from hev_em.sim.batch_table import battery_bounds_w, prepare, window_free
 from hev_em.sim.simulate import simulate
 from hev_em.strategy.ecms import EcmsLaw
-from hev_em.strategy.starts import StartAwareLaw
 
 VEHICLES = ("p_hev_midsize.yaml", "s_hev.yaml", "sp_hev.yaml")
 
@@ -109,21 +108,16 @@ def test_each_batch_run_equals_its_single_run(
         assert res.scalar_steps.sum() < 0.2 * len(runs) * demand.n_steps
 
 
-def test_the_stop_guard_steps_equal_the_single_run(monkeypatch: pytest.MonkeyPatch) -> None:
-    """P-HEV FTP-75 with its start costs: where a running engine would stop while driving,
-    the scalar code takes the step (the guard (E12) keeps it on 46 times, (E13)); the rest
-    is the compiled loops', and the run equals its single run bit for bit."""
+def test_a_start_cost_run_with_broken_minimum_times_equals_the_single_run() -> None:
+    """P-HEV FTP-75 with its start costs: the law stops the engine in one-second dips inside
+    an acceleration and the plant breaks min_off_s (docs/engine_starts.md); those steps go to
+    the scalar code, the rest is the compiled loops', and each run equals its single run."""
     model = _model("p_hev_midsize.yaml")
     demand = demand_series(model.vehicle, load_cycle("ftp75"))
     runs = [BatchRun("ecms-pi"), BatchRun("ecms", 1.1 * model.vehicle.strategy.lambda0_gpj)]
     res = simulate_batch(model, demand, runs)
-    kept = []
-    held_choice = StartAwareLaw.held_choice
-    monkeypatch.setattr(
-        StartAwareLaw, "held_choice", lambda law, *a: kept.append(a) or held_choice(law, *a)
-    )
     assert_runs_equal([model], demand, runs, res, [0, 1])
-    assert kept  # the guard acted in the single runs
+    assert res.broken_steps[0] > 0  # the held state infeasible: the plant switched
     assert 0 < res.scalar_steps[0] < 0.1 * demand.n_steps
 
 

@@ -1,11 +1,8 @@
-"""The law with engine starts, (E4)-(E6), (E10)-(E13) of docs/engine_starts.md, on single
+"""The law with engine starts, (E4)-(E6), (E10)-(E11) of docs/engine_starts.md, on single
 ticks: it holds inside a minimum time whatever the costs say, charges a start's share to a
-switch, averages the advantage of running, keeps a running engine at a cruise the MG cannot
-hold (at the stop's battery power), and is the law (61) itself with free starts."""
+switch, averages the advantage of running, and is the law (61) itself with free starts."""
 
 from __future__ import annotations
-
-import dataclasses
 
 import pytest
 
@@ -17,7 +14,7 @@ from hev_em.model.paper import paper_vehicle
 from hev_em.model.params import load_vehicle
 from hev_em.share import default_vehicle_path
 from hev_em.strategy.ecms import EcmsLaw
-from hev_em.strategy.starts import StartAwareLaw, cruise_demand
+from hev_em.strategy.starts import StartAwareLaw
 
 VEHICLE = load_vehicle(default_vehicle_path())
 MODEL = make_topology(VEHICLE)
@@ -62,8 +59,7 @@ def test_a_switch_needs_the_other_branch_cheaper_by_its_share() -> None:
         stop = not _law().decide(d, E_S, lam, free_on).engine_on  # fresh: (E10) is this g
         start = _law().decide(d, E_S, lam, free_off).engine_on
         g = off.cost_gps - on.cost_gps
-        blocked = law.stop_blocked(d, E_S)
-        assert stop == (g < -law.penalty_gps(free_on) and not blocked)
+        assert stop == (g < -law.penalty_gps(free_on))
         assert start == (g > law.penalty_gps(free_off))
         stops += stop
         starts += start
@@ -110,53 +106,3 @@ def test_an_averaged_law_does_not_start_on_one_tick_of_advantage() -> None:
             assert not avg.decide(d, E_S, lam, off_state).engine_on
             return
     raise AssertionError("no NEDC tick where the tick's own advantage starts the engine")
-
-
-def test_the_stop_guard_holds_a_cruise_the_mg_cannot_serve_alone() -> None:
-    """(E12): at 100 km/h a P-HEV dip in demand (0.5 kW, decelerating) keeps the engine on: its
-    5 kW ISG cannot hold the speed; braking, or a speed it can hold, does not block a stop."""
-    law = _law()
-    fast = max(NEDC, key=lambda d: d.speed_mps)
-    assert fast.speed_mps > 25.0
-    dip = dataclasses.replace(fast, p_d_w=500.0, accel_mps2=-0.3)
-    assert EcmsLaw(MODEL).engine_off_interval_w(dip, E_S) is not None  # the dip alone: EV
-    assert EcmsLaw(MODEL).engine_off_interval_w(cruise_demand(law.law, dip), E_S) is None
-    assert law.stop_blocked(dip, E_S)
-    assert not law.stop_blocked(dataclasses.replace(dip, p_d_w=-500.0), E_S)
-    slow = next(d for d in NEDC if 2.0 < d.speed_mps < 5.0 and d.p_d_w >= 0.0)
-    assert not law.stop_blocked(slow, E_S)
-    assert law.decide(dip, E_S, 1e-9, EngineState(True, 100.0)).engine_on  # off cheaper, kept
-
-
-def test_a_guarded_engine_runs_at_the_stops_battery_power() -> None:
-    """(E13): where (E12) keeps a running engine the costs would stop, P_s is the engine-off
-    branch's (59), clipped to the engine-on interval (52), not the on-branch optimum (which
-    charges); a stop the guard does not block is the engine-off decision itself."""
-    fast = max(NEDC, key=lambda d: d.speed_mps)
-    dip = dataclasses.replace(fast, p_d_w=500.0, accel_mps2=-0.3)
-    plain = EcmsLaw(MODEL)
-    seen = 0
-    for lam in (1e-9, 0.5 * LAM, LAM):
-        off = plain.solve_engine_off(dip, E_S, lam)
-        on = plain.solve_engine_on(dip, E_S, lam)
-        lo_hi = plain.engine_on_interval_w(dip, E_S)
-        assert off is not None and on is not None and lo_hi is not None
-        law = _law()
-        if off.cost_gps - on.cost_gps >= -law.penalty_gps(EngineState(True, 100.0)):
-            continue  # the costs keep it on: (E13) does not act
-        got = law.decide(dip, E_S, lam, EngineState(True, 100.0))
-        p_s = min(max(off.p_s_w, lo_hi[0]), lo_hi[1])
-        assert got.engine_on and got.p_s_w == p_s and got.p_s_w != on.p_s_w
-        assert got.fuel_rate_gps == plain.engine_on_cost(dip, p_s, lam)[1]
-        seen += 1
-    assert seen
-
-
-def test_cruise_demand_is_the_road_load_without_inertia() -> None:
-    d = next(d for d in NEDC if d.accel_mps2 > 0.5 and d.gear > 0)
-    c = cruise_demand(EcmsLaw(MODEL), d)
-    ch = VEHICLE.chassis
-    assert c.accel_mps2 == 0.0 and c.p_d_w < d.p_d_w
-    inertia_w = ch.mass_kg * d.accel_mps2 * d.speed_mps / VEHICLE.transmission.efficiency
-    assert d.p_d_w - c.p_d_w == pytest.approx(inertia_w, rel=1e-9)
-    assert c.tau_d_nm * c.omega_d_radps == pytest.approx(c.p_d_w, rel=1e-12)

@@ -73,7 +73,7 @@ def _rule_61(law: EcmsLaw, d: Demand, e_s: float, lam: float) -> Decision:
 def _rule_e4_e6(
     law: StartAwareLaw, d: Demand, e_s: float, lam: float, eng: EngineState
 ) -> Decision:
-    """(E4)-(E6), (E10)-(E13) over the two branches of (51)-(59), docs/engine_starts.md."""
+    """(E4)-(E6), (E10)-(E11) over the two branches of (51)-(59), docs/engine_starts.md."""
     base = law.law
     if law.rules.free:
         return _rule_61(base, d, e_s, lam)
@@ -86,18 +86,8 @@ def _rule_e4_e6(
     else:
         pen = law.penalty_gps(eng)
         g = off.cost_gps - on.cost_gps  # a fresh law: (E10)'s average is this tick's g
-        if eng.on:
-            if g >= -pen:  # (E5), (E11)
-                best = on
-            elif not law.stop_blocked(d, e_s):  # (E12)
-                best = off
-            else:  # (E13): held at the stop's P_s, clipped to the engine-on interval
-                lo, hi = base.engine_on_interval_w(d, e_s) or (math.nan, math.nan)
-                p_s = min(max(off.p_s_w, lo), hi)
-                cost, fuel = base.engine_on_cost(d, p_s, lam)
-                best = base.engine_on_decision(d, (cost, fuel, p_s))
-        else:
-            best = on if g > pen else off  # (E4), (E11)
+        stays_or_starts = g >= -pen if eng.on else g > pen  # (E5) or (E4), with (E11)
+        best = on if stays_or_starts else off
     return best if best is not None else safe_decision(base.plant, d, e_s)
 
 
