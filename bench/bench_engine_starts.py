@@ -19,7 +19,7 @@ prints its table (starts law/DP, ratio, gap, breaks, end SOE - SOE_ref), writes 
 
 from __future__ import annotations
 
-import sys
+import argparse
 from pathlib import Path
 from typing import Any
 
@@ -112,7 +112,13 @@ def drives(cars: list[str]) -> None:
 
 
 if __name__ == "__main__":
-    if sys.argv[1:2] == ["--drives"]:
-        drives(sys.argv[2:] or list(FILES))
-    else:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument(
+        "--drives", nargs="*", choices=FILES, metavar="CAR",
+        help=f"the out-of-sample table for these cars ({', '.join(FILES)}; default all)",
+    )  # fmt: skip
+    args = ap.parse_args()
+    if args.drives is None:
         main()
+    else:
+        drives(args.drives or list(FILES))
