@@ -53,9 +53,17 @@ class Battery:
         return self.soe_max * self.e_cap_j
 
     def p_s_limits_w(self, e_s_j: float, dt_s: float) -> tuple[float, float]:
-        """Bounds on P_s from the terminal limits (40) and the SOE window over one step."""
+        """Bounds on P_s from the terminal limits (40) and the SOE window over one step.
+
+        Inside the window a step may not leave it. Outside it (a step beyond the drive
+        train's capability, served as the plant serves it, can leave it) a step may not move
+        further out, and may come back at any rate (W1 of docs/shortfall.md): asking for
+        the whole way back in one step would leave no feasible command, and a fallback
+        that holds the battery idle would hold the SOE outside for good."""
         lo = self.internal_from_terminal(self.p_b_min_w)
         hi = self.internal_from_terminal(self.p_b_max_w)
         w_lo = (self.soe_min * self.e_cap_j - e_s_j) / dt_s  # to e_min_j within the step
         w_hi = (self.soe_max * self.e_cap_j - e_s_j) / dt_s  # to e_max_j
+        w_lo = w_lo if w_lo < 0.0 else 0.0  # below the window: no further discharge (W1)
+        w_hi = w_hi if w_hi > 0.0 else 0.0  # above it: no further charge (W1)
         return (w_lo if w_lo > lo else lo), (w_hi if w_hi < hi else hi)

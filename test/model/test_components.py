@@ -112,6 +112,21 @@ def test_battery_eq24_to_26() -> None:
     assert lo == pytest.approx(-5000.0 / eta) and hi == pytest.approx(5000.0 * eta)
 
 
+def test_outside_the_soe_window_a_step_may_come_back_at_any_rate_w1() -> None:
+    """(W1) of docs/shortfall.md: below soe_min no further discharge and any charge the
+    terminals allow (not the whole way back in one step, which no drive train may manage);
+    above soe_max the mirror; inside, the window over one step as before."""
+    bat = Battery(2e6, math.sqrt(0.85), math.sqrt(0.85), -5000.0, 5000.0, 0.4, 0.9)
+    eta = math.sqrt(0.85)
+    for below in (0.4 * 2e6 - 1.0, 0.3 * 2e6, -1e6):
+        assert bat.p_s_limits_w(below, 1.0) == (0.0, pytest.approx(5000.0 * eta))
+    for above in (0.9 * 2e6 + 1.0, 2.5e6):
+        assert bat.p_s_limits_w(above, 1.0) == (pytest.approx(-5000.0 / eta), 0.0)
+    lo, hi = bat.p_s_limits_w(0.4 * 2e6 + 100.0, 1.0)
+    assert lo == pytest.approx(-100.0) and hi == pytest.approx(5000.0 * eta)
+    assert bat.p_s_limits_w(0.4 * 2e6, 1.0)[0] == 0.0  # on the edge: no discharge
+
+
 @pytest.mark.parametrize("strategy", ["baseline", "ecms", "ecms-pi"])
 def test_mg_stays_within_its_limits_over_nedc(strategy: str) -> None:
     """(39) at every step of the P-HEV's NEDC runs."""
