@@ -29,7 +29,7 @@ from functools import cached_property
 import numpy as np
 import numpy.typing as npt
 
-from hev_em.dp.grid import Grid, floor_snapped, snap
+from hev_em.dp.grid import SNAP_TOL, Grid, floor_snapped, snap
 from hev_em.dp.stages import Stage
 
 FloatArray = npt.NDArray[np.float64]
@@ -168,6 +168,61 @@ def reachable_ranges(moves: Sequence[Moves], n_nodes: int, i0: int) -> list[tupl
 
 
 @dataclass(frozen=True)
+class FlatMoves:
+    """The moves of every stage as hev_em.dp.pass_kernel takes them: pieces[p_start[k] :
+    p_start[k + 1]] are stage k's rows (m_a, m_b, A, B), then its floor move and its
+    engine-off window, one array each; r_lo/r_hi its smallest and largest move."""
+
+    pieces: FloatArray
+    p_start: npt.NDArray[np.int64]
+    floor_m: npt.NDArray[np.int64]
+    floor_c: FloatArray
+    has_floor: npt.NDArray[np.bool_]
+    off_a: npt.NDArray[np.int64]
+    off_b: npt.NDArray[np.int64]
+    has_off: npt.NDArray[np.bool_]
+    r_lo: npt.NDArray[np.int64]
+    r_hi: npt.NDArray[np.int64]
+
+    @property
+    def kernel_args(self) -> tuple[np.ndarray, ...]:
+        """pieces .. has_off in the order the pass kernels take them."""
+        return (self.pieces, self.p_start, self.floor_m, self.floor_c, self.has_floor,
+                self.off_a, self.off_b, self.has_off)  # fmt: skip
+
+    @property
+    def widest(self) -> int:
+        """The widest window of any stage (pieces and engine-off windows), in moves."""
+        w = self.pieces[:, 1] - self.pieces[:, 0] + 1.0 if self.pieces.size else np.ones(1)
+        off = np.where(self.has_off, self.off_b - self.off_a + 1, 1)
+        return int(max(float(w.max()), float(off.max(initial=1))))
+
+
+def flat_moves(moves: Sequence[Moves]) -> FlatMoves:
+    """The FlatMoves of a list of stage moves (every stage has some decision)."""
+    n = len(moves)
+    packed = [mv.packed for mv in moves]
+    counts = np.array([p[0].shape[0] for p in packed], dtype=np.int64)
+    p_start = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(counts, out=p_start[1:])
+    pieces = np.concatenate([p[0] for p in packed]) if n else np.empty((0, 4))
+    ranges = np.array([mv.m_range for mv in moves], dtype=np.int64).reshape(n, 2)
+    col = list(zip(*[p[1:] for p in packed], strict=True)) if n else [()] * 6
+    return FlatMoves(
+        pieces.reshape(-1, 4),
+        p_start,
+        np.array(col[0], dtype=np.int64),
+        np.array(col[1], dtype=np.float64),
+        np.array(col[2], dtype=np.bool_),
+        np.array(col[3], dtype=np.int64),
+        np.array(col[4], dtype=np.int64),
+        np.array(col[5], dtype=np.bool_),
+        ranges[:, 0].copy(),
+        ranges[:, 1].copy(),
+    )
+
+
+@dataclass(frozen=True)
 class Setup:
     """What both backward passes (hev_em.dp.backward, hev_em.dp.engine_dp) start from: the
     moves of each stage, the reachable node ranges, the pad around V_{k+1}, SOE_ref's node
@@ -191,6 +246,36 @@ class Setup:
             )
         return lo, hi
 
+    @cached_property
+    def flat(self) -> FlatMoves:
+        return flat_moves(self.moves)
+
+    def ranges(
+        self, grid: Grid, b_lo: int, b_hi: int
+    ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+        """Setup.bounds of every stage k = N-1 .. 0 from the end window [b_lo, b_hi], as
+        arrays lo[k], hi[k] (DpInfeasibleError at the first empty one, counting down)."""
+        from hev_em.dp.pass_kernel import pass_bounds  # compiled: load numba on first use
+
+        n = len(self.moves)
+        reach = np.array(self.reach[:n], dtype=np.int64).reshape(n, 2)
+        lo, hi = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+        k = pass_bounds(
+            reach[:, 0].copy(), reach[:, 1].copy(), self.flat.r_lo, self.flat.r_hi,
+            n_valid_all(grid), b_lo, b_hi, lo, hi,
+        )  # fmt: skip
+        if k >= 0:
+            self.bounds(k, int(lo[k + 1]) if k + 1 < n else b_lo,
+                        int(hi[k + 1]) if k + 1 < n else b_hi, grid)  # fmt: skip
+        return lo, hi
+
+
+def n_valid_all(grid: Grid) -> npt.NDArray[np.int64]:
+    """Grid.n_valid of every stage boundary 0..N-1, the same floats elementwise."""
+    top = grid.n_lo + grid.n_nodes - 1 + grid.offset[:-1]
+    limit = (grid.e_max_j - grid.e_ref_j) / grid.de_j
+    return np.where(top <= limit + SNAP_TOL, grid.n_nodes, grid.n_nodes - 1).astype(np.int64)
+
 
 def setup(stages: Sequence[Stage], grid: Grid, i0: int) -> Setup:
     """The checked start of a backward pass (DpInfeasibleError: no such start or end)."""
@@ -208,6 +293,10 @@ def setup(stages: Sequence[Stage], grid: Grid, i0: int) -> Setup:
     return Setup(moves, reach, span + 1, i_ref, top)
 
 
+#: Stages per compiled call when a progress bar is ticked (else the whole pass is one call).
+PROGRESS_STAGES = 1000
+
+
 def solve_backward(
     stages: Sequence[Stage],
     grid: Grid,
@@ -217,46 +306,43 @@ def solve_backward(
     progress: Callable[[int], None] | None = None,
 ) -> Backward:
     """Fill V_N .. V_0; terminal V_N = 0 at E_ref (or at every node >= E_ref), inf elsewhere."""
+    from hev_em.dp.pass_kernel import plain_pass  # compiled: load numba on first use
+
     n = len(stages)
     m_nodes = grid.n_nodes
     su = setup(stages, grid, i0)
-    moves, pad, i_ref, top = su.moves, su.pad, su.i_ref, su.top
+    pad, i_ref, top = su.pad, su.i_ref, su.top
     rows = np.empty((n + 1, m_nodes), dtype=store_dtype)
     base = np.zeros(n + 1)
-    # V_{k+1} lives in vpad[pad : pad + m_nodes], +inf around it: windows never run out.
-    vpad = np.full(m_nodes + 2 * pad, INF)
+    # V_{k+1} lives in vpad[0, pad : pad + m_nodes], +inf around it: windows never run out.
+    vpad = np.full((1, m_nodes + 2 * pad), INF)
     ramp = np.arange(m_nodes + 2 * pad, dtype=np.float64)
-    if at_least:
-        vpad[pad + i_ref : pad + top] = 0.0
-        b_lo, b_hi = i_ref, top - 1
-    else:
-        vpad[pad + i_ref] = 0.0
-        b_lo, b_hi = i_ref, i_ref
-    rows[n] = vpad[pad : pad + m_nodes]
-    for k in range(n - 1, -1, -1):
-        mv = moves[k]
-        lo, hi = su.bounds(k, b_lo, b_hi, grid)
-        vk = _stage_values(vpad, pad, lo, hi, mv, ramp)
-        b_lo, b_hi = lo, hi
-        vpad[pad : pad + lo] = INF
-        vpad[pad + lo : pad + hi + 1] = vk
-        vpad[pad + hi + 1 : pad + m_nodes] = INF
-        row = rows[k]
-        row[:lo] = INF
-        row[hi + 1 :] = INF
-        if store_dtype is np.float64:
-            row[lo : hi + 1] = vk
-        else:
-            vmin = float(np.min(vk))
-            if math.isfinite(vmin):
-                base[k] = vmin
-                vk -= vmin
-            row[lo : hi + 1] = vk
+    b_lo, b_hi = (i_ref, top - 1) if at_least else (i_ref, i_ref)
+    vpad[0, pad + b_lo : pad + b_hi + 1] = 0.0
+    rows[n] = vpad[0, pad : pad + m_nodes]
+    lo, hi = su.ranges(grid, b_lo, b_hi)
+    fm = su.flat
+    scratch = np.empty(scratch_len(fm))
+    step = n if progress is None else PROGRESS_STAGES
+    for k1 in range(n, 0, -step):
+        k0 = max(0, k1 - step)
+        plain_pass(
+            vpad, pad, k0, k1, lo, hi, *fm.kernel_args, ramp, NARROW, rows, 0, base,
+            store_dtype is not np.float64, scratch,
+        )  # fmt: skip
         if progress is not None:
-            progress(k)
+            for k in range(k1 - 1, k0 - 1, -1):
+                progress(k)
     if not math.isfinite(float(rows[0, i0])):
         raise DpInfeasibleError("the end constraint cannot be reached from SOE0")
-    return Backward(rows, base, moves, grid, i0)
+    return Backward(rows, base, su.moves, grid, i0)
+
+
+def scratch_len(fm: FlatMoves) -> int:
+    """Scratch the pass kernels need (hev_em.dp.stage_values.rows_values)."""
+    from hev_em.dp.stage_values import CHUNK  # compiled module: load numba on first use
+
+    return CHUNK + fm.widest
 
 
 def _stage_values(

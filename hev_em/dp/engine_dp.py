@@ -28,10 +28,12 @@ import numpy.typing as npt
 from hev_em.dp.backward import (
     INF,
     NARROW,
+    PROGRESS_STAGES,
     Backward,
     DpInfeasibleError,
     Moves,
     Setup,
+    scratch_len,
     setup,
     solve_backward,
 )
@@ -125,49 +127,51 @@ class EngineBackward:
 
 @dataclass(frozen=True)
 class _StagePass:
-    """One backward stage over (engine state, node), the one code path of the backward pass
-    and of every recomputed segment (so both give the same floats)."""
+    """The backward stages over (engine state, node), the one code path of the backward pass
+    and of every recomputed segment (so both give the same floats): a compiled run of stages
+    (hev_em.dp.pass_kernel.engine_pass) on node ranges fixed before the pass."""
 
-    stages: Sequence[Stage]
-    grid: Grid
     su: Setup
-    lay: EngineLayout
     store_dtype: type[np.floating]
     ramp: FloatArray
+    lo: npt.NDArray[np.int64]
+    hi: npt.NDArray[np.int64]
+    may_stop: npt.NDArray[np.bool_]
+    may_start: npt.NDArray[np.bool_]
+    start_g: float
+    scratch: FloatArray
 
-    def run(
-        self, k: int, vpad: FloatArray, b_lo: int, b_hi: int, row: np.ndarray, base: FloatArray
-    ) -> tuple[int, int]:
-        """V_k from V_{k+1} in vpad: vpad then holds V_k, row (and base[k]) as stored."""
-        from hev_em.dp.stage_values import engine_stage  # compiled: load numba on first use
+    def segment(
+        self, k0: int, k1: int, vpad: FloatArray, out: np.ndarray, base: FloatArray
+    ) -> None:
+        """V_k for k = k1-1 .. k0 from V_k1 in vpad: vpad then holds V_k0, out[k - k0] (and
+        base[k]) row k as stored."""
+        from hev_em.dp.pass_kernel import engine_pass  # compiled: load numba on first use
 
-        lay, pad, m_nodes = self.lay, self.su.pad, self.grid.n_nodes
-        lo, hi = self.su.bounds(k, b_lo, b_hi, self.grid)
-        may_stop = np.array([lay.may_stop(k, c) for c in range(1, lay.c_on + 1)])
-        free = self.stages[k].forced
-        may_start = np.array([free or lay.may_start(k, c) for c in range(1, lay.c_off + 1)])
-        mv, start_g = self.su.moves[k].packed, lay.rules.start_fuel_g
-        vk = engine_stage(vpad, pad, lo, hi, mv, may_stop, may_start, start_g, self.ramp, NARROW)
-        vpad[:, pad : pad + lo] = INF
-        vpad[:, pad + lo : pad + hi + 1] = vk
-        vpad[:, pad + hi + 1 : pad + m_nodes] = INF
-        row[:, :lo] = INF
-        row[:, hi + 1 :] = INF
-        if self.store_dtype is not np.float64:
-            vmin = float(np.min(vk))
-            if math.isfinite(vmin):
-                base[k] = vmin
-                vk = vk - vmin
-        row[:, lo : hi + 1] = vk
-        return lo, hi
+        engine_pass(
+            vpad, self.su.pad, k0, k1, self.lo, self.hi, *self.su.flat.kernel_args,
+            self.may_stop, self.may_start, self.start_g, self.ramp, NARROW, out, k0, base,
+            self.store_dtype is not np.float64, self.scratch,
+        )  # fmt: skip
 
     def refill(
         self, k0: int, k1: int, vpad: FloatArray, b_lo: int, b_hi: int, out: np.ndarray
     ) -> None:
-        """Rows k1-1 .. k0 into out[k - k0], from padded V_k1 (a copy: it is overwritten)."""
-        scratch = np.zeros(k1 + 1)  # the bases, already known: the same values again
-        for k in range(k1 - 1, k0 - 1, -1):
-            b_lo, b_hi = self.run(k, vpad, b_lo, b_hi, out[k - k0], scratch)
+        """Rows k1-1 .. k0 into out[k - k0], from padded V_k1 (a copy: it is overwritten);
+        the node ranges (b_lo, b_hi at k1) are the pass's own."""
+        self.segment(k0, k1, vpad, out, np.zeros(k1 + 1))  # the bases, already known
+
+
+def _may(lay: EngineLayout, n: int, cap: int, min_s: float) -> npt.NDArray[np.bool_]:
+    """EngineLayout.lasted(k, c, cap, min_s) for k < n, c = 1..cap, as a (n, cap) table (the
+    same float comparisons; t_s[k - c] counts from the end for k < c, as the index does)."""
+    k = np.arange(n)[:, None]
+    c = np.arange(1, cap + 1)[None, :]
+    idx = k - c
+    idx = np.where(idx < 0, idx + lay.t_s.size, idx)
+    back = lay.t_s[np.clip(idx, 0, lay.t_s.size - 1)]
+    lasted = (lay.t_s[k] - back) >= min_s - TIME_TOL_S
+    return (c >= cap) | (lasted & (idx >= 0))
 
 
 def solve_backward_engine(
@@ -189,26 +193,42 @@ def solve_backward_engine(
     pad, i_ref, top = su.pad, su.i_ref, su.top
     vpad = np.full((n_s, m_nodes + 2 * pad), INF)
     ramp = np.arange(m_nodes + 2 * pad, dtype=np.float64)
-    sp = _StagePass(stages, grid, su, lay, store_dtype, ramp)
+    b_lo, b_hi = (i_ref, top - 1) if at_least else (i_ref, i_ref)
+    lo, hi = su.ranges(grid, b_lo, b_hi)
+    forced = np.array([st.forced for st in stages], dtype=np.bool_)[:, None]
+    sp = _StagePass(
+        su, store_dtype, ramp, lo, hi,
+        _may(lay, n, lay.c_on, rules.min_on_s),
+        forced | _may(lay, n, lay.c_off, rules.min_off_s),
+        rules.start_fuel_g, np.empty(scratch_len(su.flat)),
+    )  # fmt: skip
     row_bytes = n_s * m_nodes * np.dtype(store_dtype).itemsize
     rows: np.ndarray | CheckpointedRows
     if (n + 1) * row_bytes <= budget_bytes:
         rows = np.empty((n + 1, n_s, m_nodes), dtype=store_dtype)
+        step = n if progress is None else PROGRESS_STAGES
     else:
-        k_rows = segment_rows(n, row_bytes, vpad.nbytes, budget_bytes)
-        rows = CheckpointedRows(n, k_rows, (n_s, m_nodes), store_dtype, sp.refill)
-    slot = rows.slot if isinstance(rows, CheckpointedRows) else rows.__getitem__
+        step = segment_rows(n, row_bytes, vpad.nbytes, budget_bytes)
+        rows = CheckpointedRows(n, step, (n_s, m_nodes), store_dtype, sp.refill)
     base = np.zeros(n + 1)
-    b_lo, b_hi = (i_ref, top - 1) if at_least else (i_ref, i_ref)
     vpad[:, pad + b_lo : pad + b_hi + 1] = 0.0
-    slot(n)[...] = vpad[:, pad : pad + m_nodes]
-    for k in range(n - 1, -1, -1):
-        if isinstance(rows, CheckpointedRows) and rows.is_checkpoint(k + 1):
-            rows.keep(k + 1, vpad, b_lo, b_hi)
-        b_lo, b_hi = sp.run(k, vpad, b_lo, b_hi, slot(k), base)
+    (rows.slot(n) if isinstance(rows, CheckpointedRows) else rows[n])[...] = vpad[
+        :, pad : pad + m_nodes
+    ]
+    k1 = n
+    while k1 > 0:
+        k0 = ((k1 - 1) // step) * step
+        if isinstance(rows, CheckpointedRows):
+            rows.keep(k1, vpad, int(lo[k1]) if k1 < n else b_lo, int(hi[k1]) if k1 < n else b_hi)
+            sp.segment(k0, k1, vpad, rows.buffer, base)
+        else:
+            sp.segment(k0, k1, vpad, rows[k0:], base)
         if progress is not None:
-            progress(k)
-    value_g = float(slot(0)[lay.initial, i0]) + float(base[0])
+            for k in range(k1 - 1, k0 - 1, -1):
+                progress(k)
+        k1 = k0
+    first = rows.slot(0) if isinstance(rows, CheckpointedRows) else rows[0]
+    value_g = float(first[lay.initial, i0]) + float(base[0])
     if not math.isfinite(value_g):
         raise DpInfeasibleError("the end constraint cannot be reached from SOE0")
     return EngineBackward(rows, base, su.moves, grid, i0, lay, value_g)
