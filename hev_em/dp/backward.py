@@ -73,7 +73,7 @@ class Moves:
         has_floor, has_off = self.floor_move is not None, self.off_window is not None
         return pieces, int(fm), float(fc), has_floor, int(oa), int(ob), has_off
 
-    @property
+    @cached_property
     def m_range(self) -> tuple[int, int] | None:
         """Smallest and largest move of any decision (None: no decision at all)."""
         lo: list[int] = []
@@ -199,24 +199,39 @@ class FlatMoves:
 
 
 def flat_moves(moves: Sequence[Moves]) -> FlatMoves:
-    """The FlatMoves of a list of stage moves (every stage has some decision)."""
+    """The FlatMoves of a list of stage moves (every stage has some decision); equal stages
+    hold one Moves object (setup), which is packed once."""
     n = len(moves)
-    packed = [mv.packed for mv in moves]
-    counts = np.array([p[0].shape[0] for p in packed], dtype=np.int64)
+    index: dict[int, int] = {}
+    uniq: list[Moves] = []
+    u_list = []
+    for mv in moves:
+        i = index.get(id(mv))
+        if i is None:
+            i = index[id(mv)] = len(uniq)
+            uniq.append(mv)
+        u_list.append(i)
+    u = np.array(u_list, dtype=np.int64)
+    packed = [mv.packed for mv in uniq]
+    counts_u = np.array([p[0].shape[0] for p in packed], dtype=np.int64)
+    start_u = np.concatenate([[0], np.cumsum(counts_u)]).astype(np.int64)
+    pieces_u = np.concatenate([p[0] for p in packed]) if uniq else np.empty((0, 4))
+    counts = counts_u[u] if n else np.zeros(0, dtype=np.int64)
     p_start = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(counts, out=p_start[1:])
-    pieces = np.concatenate([p[0] for p in packed]) if n else np.empty((0, 4))
-    ranges = np.array([mv.m_range for mv in moves], dtype=np.int64).reshape(n, 2)
-    col = list(zip(*[p[1:] for p in packed], strict=True)) if n else [()] * 6
+    take = np.repeat(start_u[u] - p_start[:-1], counts) + np.arange(p_start[-1])
+    ranges = np.array([mv.m_range for mv in uniq], dtype=np.int64).reshape(-1, 2)[u]
+    col = [np.array(c) for c in zip(*[p[1:] for p in packed], strict=True)] if uniq else []
+    cols = [c[u] for c in col] if col else [np.zeros(0)] * 6
     return FlatMoves(
-        pieces.reshape(-1, 4),
+        pieces_u.reshape(-1, 4)[take],
         p_start,
-        np.array(col[0], dtype=np.int64),
-        np.array(col[1], dtype=np.float64),
-        np.array(col[2], dtype=np.bool_),
-        np.array(col[3], dtype=np.int64),
-        np.array(col[4], dtype=np.int64),
-        np.array(col[5], dtype=np.bool_),
+        cols[0].astype(np.int64),
+        cols[1].astype(np.float64),
+        cols[2].astype(np.bool_),
+        cols[3].astype(np.int64),
+        cols[4].astype(np.int64),
+        cols[5].astype(np.bool_),
         ranges[:, 0].copy(),
         ranges[:, 1].copy(),
     )
@@ -284,12 +299,16 @@ def setup(stages: Sequence[Stage], grid: Grid, i0: int) -> Setup:
     i_ref, top = grid.i_ref, grid.n_valid(len(stages))
     if not 0 <= i_ref < top:
         raise DpInfeasibleError("SOE_ref lies outside the SOE window")
-    moves = [
-        stage_moves(st, float(grid.offset[k + 1] - grid.offset[k]), grid.de_j)
-        for k, st in enumerate(stages)
-    ]
+    cache: dict[tuple[int, float], Moves] = {}  # equal stages at equal offset steps: one Moves
+    moves = []
+    for st, delta in zip(stages, np.diff(grid.offset).tolist(), strict=True):
+        mv = cache.get((id(st), delta))
+        if mv is None:
+            mv = cache[(id(st), delta)] = stage_moves(st, delta, grid.de_j)
+        moves.append(mv)
     reach = reachable_ranges(moves, grid.n_nodes, i0)
-    span = max((max(-r[0], r[1]) for mv in moves if (r := mv.m_range) is not None), default=0)
+    ranges = [r for mv in cache.values() if (r := mv.m_range) is not None]
+    span = max((max(-r[0], r[1]) for r in ranges), default=0)
     return Setup(moves, reach, span + 1, i_ref, top)
 
 
@@ -322,13 +341,13 @@ def solve_backward(
     rows[n] = vpad[0, pad : pad + m_nodes]
     lo, hi = su.ranges(grid, b_lo, b_hi)
     fm = su.flat
-    scratch = np.empty(scratch_len(fm))
+    work = scratch(fm)
     step = n if progress is None else PROGRESS_STAGES
     for k1 in range(n, 0, -step):
         k0 = max(0, k1 - step)
         plain_pass(
             vpad, pad, k0, k1, lo, hi, *fm.kernel_args, ramp, NARROW, rows, 0, base,
-            store_dtype is not np.float64, scratch,
+            store_dtype is not np.float64, work,
         )  # fmt: skip
         if progress is not None:
             for k in range(k1 - 1, k0 - 1, -1):
@@ -338,11 +357,11 @@ def solve_backward(
     return Backward(rows, base, su.moves, grid, i0)
 
 
-def scratch_len(fm: FlatMoves) -> int:
+def scratch(fm: FlatMoves) -> FloatArray:
     """Scratch the pass kernels need (hev_em.dp.stage_values.rows_values)."""
     from hev_em.dp.stage_values import CHUNK  # compiled module: load numba on first use
 
-    return CHUNK + fm.widest
+    return np.empty(2 * (CHUNK + fm.widest))
 
 
 def _stage_values(

@@ -33,7 +33,7 @@ from hev_em.dp.backward import (
     DpInfeasibleError,
     Moves,
     Setup,
-    scratch_len,
+    scratch,
     setup,
     solve_backward,
 )
@@ -200,7 +200,7 @@ def solve_backward_engine(
         su, store_dtype, ramp, lo, hi,
         _may(lay, n, lay.c_on, rules.min_on_s),
         forced | _may(lay, n, lay.c_off, rules.min_off_s),
-        rules.start_fuel_g, np.empty(scratch_len(su.flat)),
+        rules.start_fuel_g, scratch(su.flat),
     )  # fmt: skip
     row_bytes = n_s * m_nodes * np.dtype(store_dtype).itemsize
     rows: np.ndarray | CheckpointedRows

@@ -31,6 +31,9 @@ FloatArray = npt.NDArray[np.float64]
 #: Nodes per chunk: the chunk's scratch (CHUNK + the widest window doubles) stays in L1.
 CHUNK = 512
 
+#: Windows at least this wide take van Herk-Gil-Werman (3 passes), narrower ones doubling.
+VHGW_MIN = 8
+
 
 def jit(fastmath: Any = False) -> Callable[[Any], Any]:
     """njit(cache=True), or without the cache where numba finds no cache directory to write
@@ -75,6 +78,89 @@ def window_min_into(x: FloatArray, w: int, out: FloatArray, a: FloatArray, b: Fl
 
 
 @jit()
+def _shifts(
+    v: FloatArray, b0: int, r0: int, c: int, sm: npt.NDArray[np.int64], sc: FloatArray,
+    best: FloatArray,
+) -> None:  # fmt: skip
+    """Fold v[b0 + sm[j] + r] + sc[j] into best[r0 + r] for every shift move j, four moves
+    a pass (one load and store of best for four moves)."""
+    ns, j = sm.size, 0
+    while ns - j >= 4:
+        m1, m2, m3, m4 = b0 + sm[j], b0 + sm[j + 1], b0 + sm[j + 2], b0 + sm[j + 3]
+        c1, c2, c3, c4 = sc[j], sc[j + 1], sc[j + 2], sc[j + 3]
+        for r in range(c):
+            u = best[r0 + r]
+            p = v[m1 + r] + c1
+            u = p if p < u else u
+            p = v[m2 + r] + c2
+            u = p if p < u else u
+            p = v[m3 + r] + c3
+            u = p if p < u else u
+            p = v[m4 + r] + c4
+            best[r0 + r] = p if p < u else u
+        j += 4
+    while j < ns:
+        m1, c1 = b0 + sm[j], sc[j]
+        for r in range(c):
+            p, u = v[m1 + r] + c1, best[r0 + r]
+            best[r0 + r] = p if p < u else u
+        j += 1
+
+
+@jit(fastmath={"nnan"})
+def _block_scans(
+    v: FloatArray, x0: int, b_g: float, ramp: FloatArray, r0: int, size: int, w: int,
+    g: FloatArray, h: FloatArray,
+) -> None:  # fmt: skip
+    """x[t] = v[x0 + t] (+ b_g * ramp[r0 + t] when b_g != 0) for t < size, in blocks of w:
+    g[t] the least of x from t's block start to t, h[t] from t to its block end (van Herk,
+    Gil and Werman: min(x[r : r + w]) = min(h[r], g[r + w - 1]))."""
+    for t0 in range(0, size, w):
+        t1 = min(t0 + w, size)
+        m = np.inf
+        for t in range(t0, t1):
+            y = v[x0 + t] + b_g * ramp[r0 + t] if b_g != 0.0 else v[x0 + t]
+            m = y if y < m else m
+            g[t] = m
+        m = np.inf
+        for t in range(t1 - 1, t0 - 1, -1):
+            y = v[x0 + t] + b_g * ramp[r0 + t] if b_g != 0.0 else v[x0 + t]
+            m = y if y < m else m
+            h[t] = m
+
+
+@jit()
+def _piece_fold(
+    v: FloatArray, x0: int, b_g: float, offset: float, shifted: bool, ramp: FloatArray,
+    r0: int, c: int, w: int, a: FloatArray, best: FloatArray,
+) -> None:  # fmt: skip
+    """Fold p[r] = min(x[r : r + w]) (x as _block_scans) into best[r0 + r] for r < c, with
+    p := (p - b_g * ramp[r0 + r]) + offset when b_g != 0, p + offset when b_g == 0 (if
+    shifted). The minimum by van Herk-Gil-Werman for w >= VHGW_MIN (three passes whatever
+    w), else by doubling in place; a: scratch of 2 * (c + w)."""
+    size, half = c + w - 1, a.size // 2
+    if w >= VHGW_MIN:
+        g, h, d = a[:half], a[half:], w - 1
+        _block_scans(v, x0, b_g, ramp, r0, size, w, g, h)
+    else:
+        g = h = a
+        if b_g != 0.0:
+            for t in range(size):
+                a[t] = v[x0 + t] + b_g * ramp[r0 + t]
+        else:
+            for t in range(size):
+                a[t] = v[x0 + t]
+        d = w - _doubling(a, size, w)
+    for r in range(c):
+        x, y = h[r], g[r + d]
+        p = x if x < y else y
+        if shifted:
+            p = (p - b_g * ramp[r0 + r]) + offset if b_g != 0.0 else p + offset
+        u = best[r0 + r]
+        best[r0 + r] = p if p < u else u
+
+
+@jit()
 def rows_values(
     vpad: FloatArray,
     s0: int,
@@ -98,7 +184,28 @@ def rows_values(
 ) -> None:
     """out[s - s0, :n] = V_k on nodes lo .. lo + n - 1 for rows s0 .. s1 - 1 of vpad: the least
     over pieces q0 .. q1 - 1, the rounded-down lowest move and the engine-off window; +inf
-    where a row has no decision. a: scratch of at least CHUNK + the widest window."""
+    where a row has no decision. a: scratch of at least scratch_size of these moves.
+
+    Single moves (the moves of pieces at most `narrow` wide, the floor move, a one-move
+    engine-off window) are folded four a pass, the wider pieces and windows one window
+    minimum each: the same values as the numpy statement in another order of an exact min."""
+    ns = (1 if has_floor else 0) + (1 if has_off and off_a == off_b else 0)
+    for q in range(q0, q1):
+        w = int(pieces[q, 1] - pieces[q, 0]) + 1
+        ns += w if w <= narrow else 0
+    sm, sc = np.empty(ns, dtype=np.int64), np.empty(ns)
+    j = 0
+    for q in range(q0, q1):
+        m_a, m_b = int(pieces[q, 0]), int(pieces[q, 1])
+        if m_b - m_a + 1 <= narrow:
+            for m in range(m_a, m_b + 1):
+                sm[j], sc[j] = m, pieces[q, 2] + pieces[q, 3] * m
+                j += 1
+    if has_floor:
+        sm[j], sc[j] = floor_m, floor_cost
+        j += 1
+    if has_off and off_a == off_b:  # MO: V_{k+1} itself, one shifted copy
+        sm[j], sc[j] = off_a, 0.0
     base = pad + lo
     for s in range(s0, s1):
         v = vpad[s]
@@ -112,55 +219,14 @@ def rows_values(
                 m_a, m_b = int(pieces[q, 0]), int(pieces[q, 1])
                 a_g, b_g = pieces[q, 2], pieces[q, 3]
                 w = m_b - m_a + 1
-                if w <= narrow:  # a few moves: shifted copies beat a sliding window
-                    for m in range(m_a, m_b + 1):
-                        cost = a_g + b_g * m
-                        for r in range(c):
-                            p, u = v[b0 + m + r] + cost, best[r0 + r]
-                            best[r0 + r] = p if p < u else u
-                    continue
-                # cost A + B*m at m = m_a + (t - r): min_t (V + B*t) - B*r + A + B*m_a
-                offset = a_g + b_g * m_a
-                x0, size = b0 + m_a, c + w - 1
-                if b_g != 0.0:
-                    for t in range(size):
-                        a[t] = v[x0 + t] + b_g * ramp[r0 + t]
-                else:
-                    for t in range(size):
-                        a[t] = v[x0 + t]
-                d = w - _doubling(a, size, w)
-                if b_g != 0.0:
-                    for r in range(c):
-                        x, y = a[r], a[r + d]
-                        p = ((x if x < y else y) - b_g * ramp[r0 + r]) + offset
-                        u = best[r0 + r]
-                        best[r0 + r] = p if p < u else u
-                else:
-                    for r in range(c):
-                        x, y = a[r], a[r + d]
-                        p = (x if x < y else y) + offset
-                        u = best[r0 + r]
-                        best[r0 + r] = p if p < u else u
-            if has_floor:
-                for r in range(c):
-                    p, u = v[b0 + floor_m + r] + floor_cost, best[r0 + r]
-                    best[r0 + r] = p if p < u else u
-            if has_off:
+                if w > narrow:
+                    # cost A + B*m at m = m_a + (t - r): min_t (V + B*t) - B*r + A + B*m_a
+                    offset = a_g + b_g * m_a
+                    _piece_fold(v, b0 + m_a, b_g, offset, True, ramp, r0, c, w, a, best)
+            if has_off and off_b > off_a:
                 w = off_b - off_a + 1
-                x0 = b0 + off_a
-                if w == 1:  # MO: one shifted copy
-                    for r in range(c):
-                        p, u = v[x0 + r], best[r0 + r]
-                        best[r0 + r] = p if p < u else u
-                else:
-                    for t in range(c + w - 1):
-                        a[t] = v[x0 + t]
-                    d = w - _doubling(a, c + w - 1, w)
-                    for r in range(c):
-                        x, y = a[r], a[r + d]
-                        p = x if x < y else y
-                        u = best[r0 + r]
-                        best[r0 + r] = p if p < u else u
+                _piece_fold(v, b0 + off_a, 0.0, 0.0, False, ramp, r0, c, w, a, best)
+            _shifts(v, b0, r0, c, sm, sc, best)
 
 
 @jit()
@@ -171,7 +237,7 @@ def scratch_size(pieces: FloatArray, off_a: int, off_b: int, has_off: bool) -> i
         w = max(w, int(pieces[q, 1] - pieces[q, 0]) + 1)
     if has_off:
         w = max(w, off_b - off_a + 1)
-    return CHUNK + w
+    return 2 * (CHUNK + w)
 
 
 @jit()
