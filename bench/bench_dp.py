@@ -45,6 +45,7 @@ from hev_em.dp.reference import reference_value  # noqa: E402
 from hev_em.dp.solve import DEFAULT_SOE_RES  # noqa: E402
 from hev_em.model.demand import DemandSeries, demand_series  # noqa: E402
 from hev_em.model.factory import make_topology  # noqa: E402
+from hev_em.model.paper import paper_vehicle  # noqa: E402
 from hev_em.model.parallel_hybrid import ParallelHybrid  # noqa: E402
 from hev_em.model.params import load_vehicle  # noqa: E402
 from hev_em.share import default_vehicle_path  # noqa: E402
@@ -141,6 +142,10 @@ def nedc_speed(
     t_ref = time.perf_counter() - t0
     ok = med["total"] <= 0.5
     ok15 = med["total"] <= 0.3
+    paper = make_topology(paper_vehicle(model.vehicle))  # free starts: one engine state
+    solve_dp(paper, demand, NEDC_RES, progress=False)
+    paper_walls = [solve_dp(paper, demand, NEDC_RES, progress=False) for _ in range(repeats)]
+    pmed = {k: statistics.median(r.wall_s[k] for r in paper_walls) for k in walls[0]}
     lines = [
         "## NEDC at 0.005 % SOE resolution (10,001 nodes, 1180 steps)",
         "",
@@ -150,12 +155,17 @@ def nedc_speed(
         f"max {max(w['total'] for w in walls):.3f} s: **{'meets' if ok else 'MISSES'}** "
         f"the 0.5 s target, **{'meets' if ok15 else 'MISSES'}** issue 15's 0.3 s",
         f"- first run in a fresh process (memory not yet touched): {cold['wall_s']:.3f} s",
-        f"- fuel {fuel:.4f} g (forward run through the plant)",
+        f"- fuel {fuel:.4f} g (forward run through the plant; the vehicle file's start costs: "
+        "7 engine states with their minimum on and off times)",
+        f"- the paper's free-start car (hev_em.model.paper, one engine state), median of "
+        f"{repeats}: total {pmed['total']:.3f} s (stages {pmed['stages']:.3f}, backward "
+        f"{pmed['backward']:.3f}, forward {pmed['forward']:.3f}); fuel "
+        f"{paper_walls[-1].fuel_g:.4f} g",
         f"- straightforward grid DP (every move on every node, hev_em.dp.reference): "
         f"{t_ref:.2f} s backward alone, same optimum ({ref:.6f} g)",
         "",
     ]
-    return lines, {"median": med, "cold_s": cold["wall_s"], "reference_s": t_ref}
+    return lines, {"median": med, "paper": pmed, "cold_s": cold["wall_s"], "reference_s": t_ref}
 
 
 def convergence(

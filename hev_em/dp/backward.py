@@ -12,8 +12,14 @@ Speed from structure (no control grid):
 
 * S = 1: on each linear piece of c, c(m) = A + B*m, so the piece's share is
   A - B*i + min over j in a window of (V(j) + B*j): a sliding-window minimum,
-  O(N) per piece by doubling (log2 of the window width passes of np.minimum).
+  O(N) per piece (van Herk-Gil-Werman, three passes, for windows of 8 moves or
+  more; doubling, log2 of the width passes, below); pieces a few moves wide are
+  shifted copies of V.
 * S = 0: one shifted copy of V (MO) or a sliding minimum with slope 0 (R).
+
+The whole pass is one compiled loop over the stages (hev_em.dp.pass_kernel, the
+arithmetic of one stage in hev_em.dp.stage_values): node ranges, moves and
+engine-state rules are laid out as arrays before it starts.
 
 Infeasible nodes hold +inf. Only inf + finite and min occur, never inf - inf,
 so no NaN can arise; no large constant stands in for infeasibility.

@@ -12,8 +12,15 @@ import math
 import numpy as np
 import numpy.typing as npt
 import pytest
+from topologies.cases import car_model, paper_model
 
-from hev_em.dp.backward import NARROW, Moves, Piece, _stage_values
+from hev_em.cycles import load_cycle
+from hev_em.dp import build_stages
+from hev_em.dp.backward import NARROW, Moves, Piece, _stage_values, setup, solve_backward
+from hev_em.dp.engine_dp import EngineLayout, solve_backward_engine
+from hev_em.dp.grid import make_grid
+from hev_em.model.demand import demand_series
+from hev_em.model.engine_state import StartRules
 
 F = npt.NDArray[np.float64]
 
@@ -90,3 +97,66 @@ def test_stage_values_equal_the_numpy_statement(seed: int) -> None:
         want = stage_values_ref(rows[s], pad, lo, hi, mv, ramp)
         assert np.array_equal(got[s], want)
         assert np.array_equal(_stage_values(rows[s].copy(), pad, lo, hi, mv, ramp), want)
+
+
+def _engine_stage_ref(vpad: F, pad: int, lo: int, hi: int, mv: Moves, ramp: F, k: int,
+                      lay: EngineLayout, start_g: float, forced: bool) -> F:  # fmt: skip
+    """One stage over (engine state, node) in numpy (docs/engine_starts.md (E7)-(E9))."""
+    on_mv, off_mv = Moves(mv.pieces, mv.floor_move, None), Moves((), None, mv.off_window)
+    n = hi - lo + 1
+    inf = np.full(n, math.inf)
+    on = [stage_values_ref(vpad[s], pad, lo, hi, on_mv, ramp) if on_mv.m_range else inf
+          for s in range(lay.c_on)]  # fmt: skip
+    off = [stage_values_ref(vpad[lay.c_on + s], pad, lo, hi, off_mv, ramp) if off_mv.m_range
+           else inf for s in range(lay.c_off)]  # fmt: skip
+    out = np.empty((lay.n_states, n))
+    for c in range(1, lay.c_on + 1):
+        stay = on[min(c + 1, lay.c_on) - 1]
+        out[c - 1] = np.minimum(stay, off[0]) if lay.may_stop(k, c) else stay
+    for c in range(1, lay.c_off + 1):
+        stay = off[min(c + 1, lay.c_off) - 1]
+        start = forced or lay.may_start(k, c)
+        out[lay.c_on + c - 1] = np.minimum(stay, on[0] + start_g) if start else stay
+    return out
+
+
+@pytest.mark.parametrize("starts", [False, True])
+def test_compiled_pass_equals_the_numpy_stages(starts: bool) -> None:
+    """The whole backward pass in one compiled call (hev_em.dp.pass_kernel) stores, stage by
+    stage, the rows the numpy statement gives (float32 relative to each stage's minimum)."""
+    model = car_model("p_hev") if starts else paper_model("p_hev")
+    demand = demand_series(model.vehicle, load_cycle("nedc"))
+    stages = build_stages(model, demand)[:300]
+    bat = model.battery
+    e0 = model.vehicle.battery.soe0 * bat.e_cap_j
+    grid = make_grid(stages, bat.e_min_j, bat.e_max_j, e0, e0, 2e-4 * bat.e_cap_j)
+    i0 = round(grid.position(0, e0))
+    rules = StartRules.of(model.vehicle.engine)
+    if starts:
+        bw = solve_backward_engine(stages, grid, i0, rules, True, np.float32)
+        rows, lay = np.asarray(bw.rows), bw.layout
+    else:
+        pb = solve_backward(stages, grid, i0, True, np.float32)
+        rows, lay = pb.rows[:, None, :], None
+    su = setup(stages, grid, i0)
+    m, pad = grid.n_nodes, su.pad
+    ramp = np.arange(m + 2 * pad, dtype=np.float64)
+    n_s = rows.shape[1]
+    vpad = np.full((n_s, m + 2 * pad), math.inf)
+    b_lo, b_hi = grid.i_ref, su.top - 1
+    vpad[:, pad + b_lo : pad + b_hi + 1] = 0.0
+    for k in range(len(stages) - 1, -1, -1):
+        lo, hi = su.bounds(k, b_lo, b_hi, grid)
+        mv = su.moves[k]
+        if lay is None:
+            vk = stage_values_ref(vpad[0], pad, lo, hi, mv, ramp)[None, :]
+        else:
+            start_g, forced = rules.start_fuel_g, stages[k].forced
+            vk = _engine_stage_ref(vpad, pad, lo, hi, mv, ramp, k, lay, start_g, forced)
+        vpad[:] = math.inf
+        vpad[:, pad + lo : pad + hi + 1] = vk
+        want = np.full((n_s, m), math.inf, dtype=np.float32)
+        vmin = float(np.min(vk))
+        want[:, lo : hi + 1] = vk - vmin if math.isfinite(vmin) else vk
+        assert np.array_equal(rows[k], want), k
+        b_lo, b_hi = lo, hi
