@@ -172,14 +172,14 @@ def engine_pass(
         if q1 > q0 or has_floor[k]:
             rows_values(
                 vpad, 0, c_on, pad, lo, n, pieces, q0, q1, floor_m[k], floor_c[k],
-                has_floor[k], 0, 0, False, ramp, narrow, on_all, scratch,
+                has_floor[k], 0, 0, False, ramp, narrow, on_all, scratch, c_on - 1,
             )  # fmt: skip
         else:
             on_all[:, :n] = np.inf
         if has_off[k]:
             rows_values(
                 vpad, c_on, n_s, pad, lo, n, pieces, q0, q0, 0, 0.0, False, off_a[k], off_b[k],
-                True, ramp, narrow, off_all, scratch,
+                True, ramp, narrow, off_all, scratch, n_s - 1,
             )  # fmt: skip
         else:
             off_all[:, :n] = np.inf

@@ -181,10 +181,15 @@ def rows_values(
     narrow: int,
     out: FloatArray,
     a: FloatArray,
+    ref: int = -1,
 ) -> None:
     """out[s - s0, :n] = V_k on nodes lo .. lo + n - 1 for rows s0 .. s1 - 1 of vpad: the least
     over pieces q0 .. q1 - 1, the rounded-down lowest move and the engine-off window; +inf
     where a row has no decision. a: scratch of at least scratch_size of these moves.
+
+    ref (a row in s0..s1-1, or -1): a chunk of another row whose V_{k+1} equals row ref's
+    over every node its moves reach takes ref's values, which are the same arithmetic on the
+    same floats (engine states whose timer does not bind hold equal values).
 
     Single moves (the moves of pieces at most `narrow` wide, the floor move, a one-move
     engine-off window) are folded four a pass, the wider pieces and windows one window
@@ -206,13 +211,20 @@ def rows_values(
         j += 1
     if has_off and off_a == off_b:  # MO: V_{k+1} itself, one shifted copy
         sm[j], sc[j] = off_a, 0.0
+    m_lo, m_hi = _move_span(pieces, q0, q1, floor_m, has_floor, off_a, off_b, has_off)
     base = pad + lo
-    for s in range(s0, s1):
+    order = np.arange(s0, s1)
+    if s0 <= ref < s1:  # the reference row first: the others may copy its chunks
+        order[0], order[ref - s0] = ref, s0
+    for s in order:
         v = vpad[s]
         best = out[s - s0]
         for r0 in range(0, n, CHUNK):
             c = min(CHUNK, n - r0)
             b0 = base + r0
+            if s != ref and s0 <= ref < s1 and _same(v, vpad[ref], b0 + m_lo, b0 + c - 1 + m_hi):
+                best[r0 : r0 + c] = out[ref - s0, r0 : r0 + c]  # same V_{k+1} in reach
+                continue
             for r in range(c):
                 best[r0 + r] = np.inf
             for q in range(q0, q1):
@@ -227,6 +239,32 @@ def rows_values(
                 w = off_b - off_a + 1
                 _piece_fold(v, b0 + off_a, 0.0, 0.0, False, ramp, r0, c, w, a, best)
             _shifts(v, b0, r0, c, sm, sc, best)
+
+
+@jit()
+def _move_span(
+    pieces: FloatArray, q0: int, q1: int, floor_m: int, has_floor: bool, off_a: int,
+    off_b: int, has_off: bool,
+) -> tuple[int, int]:  # fmt: skip
+    """Smallest and largest move of the decisions rows_values folds."""
+    lo, hi = 1 << 62, -(1 << 62)
+    for q in range(q0, q1):
+        lo, hi = min(lo, int(pieces[q, 0])), max(hi, int(pieces[q, 1]))
+    if has_floor:
+        lo, hi = min(lo, floor_m), max(hi, floor_m)
+    if has_off:
+        lo, hi = min(lo, off_a), max(hi, off_b)
+    return lo, hi
+
+
+@jit()
+def _same(x: FloatArray, y: FloatArray, i0: int, i1: int) -> bool:
+    """x[i0 : i1 + 1] == y[i0 : i1 + 1] elementwise (inf equals inf); a loop that stops at
+    the first difference (numba compiles it; a generator in all() it would not inline)."""
+    for i in range(i0, i1 + 1):  # noqa: SIM110
+        if x[i] != y[i]:
+            return False
+    return True
 
 
 @jit()
