@@ -12,8 +12,14 @@ Speed from structure (no control grid):
 
 * S = 1: on each linear piece of c, c(m) = A + B*m, so the piece's share is
   A - B*i + min over j in a window of (V(j) + B*j): a sliding-window minimum,
-  O(N) per piece by doubling (log2 of the window width passes of np.minimum).
+  O(N) per piece (van Herk-Gil-Werman, three passes, for windows of 8 moves or
+  more; doubling, log2 of the width passes, below); pieces a few moves wide are
+  shifted copies of V.
 * S = 0: one shifted copy of V (MO) or a sliding minimum with slope 0 (R).
+
+The whole pass is one compiled loop over the stages (hev_em.dp.pass_kernel, the
+arithmetic of one stage in hev_em.dp.stage_values): node ranges, moves and
+engine-state rules are laid out as arrays before it starts.
 
 Infeasible nodes hold +inf. Only inf + finite and min occur, never inf - inf,
 so no NaN can arise; no large constant stands in for infeasibility.
@@ -29,7 +35,7 @@ from functools import cached_property
 import numpy as np
 import numpy.typing as npt
 
-from hev_em.dp.grid import Grid, floor_snapped, snap
+from hev_em.dp.grid import SNAP_TOL, Grid, floor_snapped, snap
 from hev_em.dp.stages import Stage
 
 FloatArray = npt.NDArray[np.float64]
@@ -73,7 +79,7 @@ class Moves:
         has_floor, has_off = self.floor_move is not None, self.off_window is not None
         return pieces, int(fm), float(fc), has_floor, int(oa), int(ob), has_off
 
-    @property
+    @cached_property
     def m_range(self) -> tuple[int, int] | None:
         """Smallest and largest move of any decision (None: no decision at all)."""
         lo: list[int] = []
@@ -168,6 +174,76 @@ def reachable_ranges(moves: Sequence[Moves], n_nodes: int, i0: int) -> list[tupl
 
 
 @dataclass(frozen=True)
+class FlatMoves:
+    """The moves of every stage as hev_em.dp.pass_kernel takes them: pieces[p_start[k] :
+    p_start[k + 1]] are stage k's rows (m_a, m_b, A, B), then its floor move and its
+    engine-off window, one array each; r_lo/r_hi its smallest and largest move."""
+
+    pieces: FloatArray
+    p_start: npt.NDArray[np.int64]
+    floor_m: npt.NDArray[np.int64]
+    floor_c: FloatArray
+    has_floor: npt.NDArray[np.bool_]
+    off_a: npt.NDArray[np.int64]
+    off_b: npt.NDArray[np.int64]
+    has_off: npt.NDArray[np.bool_]
+    r_lo: npt.NDArray[np.int64]
+    r_hi: npt.NDArray[np.int64]
+
+    @property
+    def kernel_args(self) -> tuple[np.ndarray, ...]:
+        """pieces .. has_off in the order the pass kernels take them."""
+        return (self.pieces, self.p_start, self.floor_m, self.floor_c, self.has_floor,
+                self.off_a, self.off_b, self.has_off)  # fmt: skip
+
+    @property
+    def widest(self) -> int:
+        """The widest window of any stage (pieces and engine-off windows), in moves."""
+        w = self.pieces[:, 1] - self.pieces[:, 0] + 1.0 if self.pieces.size else np.ones(1)
+        off = np.where(self.has_off, self.off_b - self.off_a + 1, 1)
+        return int(max(float(w.max()), float(off.max(initial=1))))
+
+
+def flat_moves(moves: Sequence[Moves]) -> FlatMoves:
+    """The FlatMoves of a list of stage moves (every stage has some decision); equal stages
+    hold one Moves object (setup), which is packed once."""
+    n = len(moves)
+    index: dict[int, int] = {}
+    uniq: list[Moves] = []
+    u_list = []
+    for mv in moves:
+        i = index.get(id(mv))
+        if i is None:
+            i = index[id(mv)] = len(uniq)
+            uniq.append(mv)
+        u_list.append(i)
+    u = np.array(u_list, dtype=np.int64)
+    packed = [mv.packed for mv in uniq]
+    counts_u = np.array([p[0].shape[0] for p in packed], dtype=np.int64)
+    start_u = np.concatenate([[0], np.cumsum(counts_u)]).astype(np.int64)
+    pieces_u = np.concatenate([p[0] for p in packed]) if uniq else np.empty((0, 4))
+    counts = counts_u[u] if n else np.zeros(0, dtype=np.int64)
+    p_start = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(counts, out=p_start[1:])
+    take = np.repeat(start_u[u] - p_start[:-1], counts) + np.arange(p_start[-1])
+    ranges = np.array([mv.m_range for mv in uniq], dtype=np.int64).reshape(-1, 2)[u]
+    col = [np.array(c) for c in zip(*[p[1:] for p in packed], strict=True)] if uniq else []
+    cols = [c[u] for c in col] if col else [np.zeros(0)] * 6
+    return FlatMoves(
+        pieces_u.reshape(-1, 4)[take],
+        p_start,
+        cols[0].astype(np.int64),
+        cols[1].astype(np.float64),
+        cols[2].astype(np.bool_),
+        cols[3].astype(np.int64),
+        cols[4].astype(np.int64),
+        cols[5].astype(np.bool_),
+        ranges[:, 0].copy(),
+        ranges[:, 1].copy(),
+    )
+
+
+@dataclass(frozen=True)
 class Setup:
     """What both backward passes (hev_em.dp.backward, hev_em.dp.engine_dp) start from: the
     moves of each stage, the reachable node ranges, the pad around V_{k+1}, SOE_ref's node
@@ -191,6 +267,36 @@ class Setup:
             )
         return lo, hi
 
+    @cached_property
+    def flat(self) -> FlatMoves:
+        return flat_moves(self.moves)
+
+    def ranges(
+        self, grid: Grid, b_lo: int, b_hi: int
+    ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+        """Setup.bounds of every stage k = N-1 .. 0 from the end window [b_lo, b_hi], as
+        arrays lo[k], hi[k] (DpInfeasibleError at the first empty one, counting down)."""
+        from hev_em.dp.pass_kernel import pass_bounds  # compiled: load numba on first use
+
+        n = len(self.moves)
+        reach = np.array(self.reach[:n], dtype=np.int64).reshape(n, 2)
+        lo, hi = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+        k = pass_bounds(
+            reach[:, 0].copy(), reach[:, 1].copy(), self.flat.r_lo, self.flat.r_hi,
+            n_valid_all(grid), b_lo, b_hi, lo, hi,
+        )  # fmt: skip
+        if k >= 0:
+            self.bounds(k, int(lo[k + 1]) if k + 1 < n else b_lo,
+                        int(hi[k + 1]) if k + 1 < n else b_hi, grid)  # fmt: skip
+        return lo, hi
+
+
+def n_valid_all(grid: Grid) -> npt.NDArray[np.int64]:
+    """Grid.n_valid of every stage boundary 0..N-1, the same floats elementwise."""
+    top = grid.n_lo + grid.n_nodes - 1 + grid.offset[:-1]
+    limit = (grid.e_max_j - grid.e_ref_j) / grid.de_j
+    return np.where(top <= limit + SNAP_TOL, grid.n_nodes, grid.n_nodes - 1).astype(np.int64)
+
 
 def setup(stages: Sequence[Stage], grid: Grid, i0: int) -> Setup:
     """The checked start of a backward pass (DpInfeasibleError: no such start or end)."""
@@ -199,13 +305,21 @@ def setup(stages: Sequence[Stage], grid: Grid, i0: int) -> Setup:
     i_ref, top = grid.i_ref, grid.n_valid(len(stages))
     if not 0 <= i_ref < top:
         raise DpInfeasibleError("SOE_ref lies outside the SOE window")
-    moves = [
-        stage_moves(st, float(grid.offset[k + 1] - grid.offset[k]), grid.de_j)
-        for k, st in enumerate(stages)
-    ]
+    cache: dict[tuple[int, float], Moves] = {}  # equal stages at equal offset steps: one Moves
+    moves = []
+    for st, delta in zip(stages, np.diff(grid.offset).tolist(), strict=True):
+        mv = cache.get((id(st), delta))
+        if mv is None:
+            mv = cache[(id(st), delta)] = stage_moves(st, delta, grid.de_j)
+        moves.append(mv)
     reach = reachable_ranges(moves, grid.n_nodes, i0)
-    span = max((max(-r[0], r[1]) for mv in moves if (r := mv.m_range) is not None), default=0)
+    ranges = [r for mv in cache.values() if (r := mv.m_range) is not None]
+    span = max((max(-r[0], r[1]) for r in ranges), default=0)
     return Setup(moves, reach, span + 1, i_ref, top)
+
+
+#: Stages per compiled call when a progress bar is ticked (else the whole pass is one call).
+PROGRESS_STAGES = 1000
 
 
 def solve_backward(
@@ -217,46 +331,43 @@ def solve_backward(
     progress: Callable[[int], None] | None = None,
 ) -> Backward:
     """Fill V_N .. V_0; terminal V_N = 0 at E_ref (or at every node >= E_ref), inf elsewhere."""
+    from hev_em.dp.pass_kernel import plain_pass  # compiled: load numba on first use
+
     n = len(stages)
     m_nodes = grid.n_nodes
     su = setup(stages, grid, i0)
-    moves, pad, i_ref, top = su.moves, su.pad, su.i_ref, su.top
+    pad, i_ref, top = su.pad, su.i_ref, su.top
     rows = np.empty((n + 1, m_nodes), dtype=store_dtype)
     base = np.zeros(n + 1)
-    # V_{k+1} lives in vpad[pad : pad + m_nodes], +inf around it: windows never run out.
-    vpad = np.full(m_nodes + 2 * pad, INF)
+    # V_{k+1} lives in vpad[0, pad : pad + m_nodes], +inf around it: windows never run out.
+    vpad = np.full((1, m_nodes + 2 * pad), INF)
     ramp = np.arange(m_nodes + 2 * pad, dtype=np.float64)
-    if at_least:
-        vpad[pad + i_ref : pad + top] = 0.0
-        b_lo, b_hi = i_ref, top - 1
-    else:
-        vpad[pad + i_ref] = 0.0
-        b_lo, b_hi = i_ref, i_ref
-    rows[n] = vpad[pad : pad + m_nodes]
-    for k in range(n - 1, -1, -1):
-        mv = moves[k]
-        lo, hi = su.bounds(k, b_lo, b_hi, grid)
-        vk = _stage_values(vpad, pad, lo, hi, mv, ramp)
-        b_lo, b_hi = lo, hi
-        vpad[pad : pad + lo] = INF
-        vpad[pad + lo : pad + hi + 1] = vk
-        vpad[pad + hi + 1 : pad + m_nodes] = INF
-        row = rows[k]
-        row[:lo] = INF
-        row[hi + 1 :] = INF
-        if store_dtype is np.float64:
-            row[lo : hi + 1] = vk
-        else:
-            vmin = float(np.min(vk))
-            if math.isfinite(vmin):
-                base[k] = vmin
-                vk -= vmin
-            row[lo : hi + 1] = vk
+    b_lo, b_hi = (i_ref, top - 1) if at_least else (i_ref, i_ref)
+    vpad[0, pad + b_lo : pad + b_hi + 1] = 0.0
+    rows[n] = vpad[0, pad : pad + m_nodes]
+    lo, hi = su.ranges(grid, b_lo, b_hi)
+    fm = su.flat
+    work = scratch(fm)
+    step = n if progress is None else PROGRESS_STAGES
+    for k1 in range(n, 0, -step):
+        k0 = max(0, k1 - step)
+        plain_pass(
+            vpad, pad, k0, k1, lo, hi, *fm.kernel_args, ramp, NARROW, rows, 0, base,
+            store_dtype is not np.float64, work,
+        )  # fmt: skip
         if progress is not None:
-            progress(k)
+            for k in range(k1 - 1, k0 - 1, -1):
+                progress(k)
     if not math.isfinite(float(rows[0, i0])):
         raise DpInfeasibleError("the end constraint cannot be reached from SOE0")
-    return Backward(rows, base, moves, grid, i0)
+    return Backward(rows, base, su.moves, grid, i0)
+
+
+def scratch(fm: FlatMoves) -> FloatArray:
+    """Scratch the pass kernels need (hev_em.dp.stage_values.rows_values)."""
+    from hev_em.dp.stage_values import CHUNK  # compiled module: load numba on first use
+
+    return np.empty(2 * (CHUNK + fm.widest))
 
 
 def _stage_values(
