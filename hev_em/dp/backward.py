@@ -351,10 +351,8 @@ def solve_backward(
     step = n if progress is None else PROGRESS_STAGES
     for k1 in range(n, 0, -step):
         k0 = max(0, k1 - step)
-        plain_pass(
-            vpad, pad, k0, k1, lo, hi, *fm.kernel_args, ramp, NARROW, rows, 0, base,
-            store_dtype is not np.float64, work,
-        )  # fmt: skip
+        store = (rows, 0, base, store_dtype is not np.float64)
+        plain_pass(vpad, pad, (k0, k1, lo, hi), fm.kernel_args, ramp, NARROW, store, work)
         if progress is not None:
             for k in range(k1 - 1, k0 - 1, -1):
                 progress(k)
@@ -378,5 +376,5 @@ def _stage_values(
     from hev_em.dp.stage_values import stage_values  # compiled: load numba on first use
 
     rows = vpad if vpad.ndim == 2 else vpad[None, :]
-    out = stage_values(rows, pad, lo, hi, *mv.packed, ramp, NARROW)
+    out = stage_values(rows, pad, lo, hi, mv.packed, ramp, NARROW)
     return out if vpad.ndim == 2 else out[0]

@@ -148,10 +148,11 @@ class _StagePass:
         base[k]) row k as stored."""
         from hev_em.dp.pass_kernel import engine_pass  # compiled: load numba on first use
 
+        rules = (self.may_stop, self.may_start, self.start_g)
+        store = (out, k0, base, self.store_dtype is not np.float64)
         engine_pass(
-            vpad, self.su.pad, k0, k1, self.lo, self.hi, *self.su.flat.kernel_args,
-            self.may_stop, self.may_start, self.start_g, self.ramp, NARROW, out, k0, base,
-            self.store_dtype is not np.float64, self.scratch,
+            vpad, self.su.pad, (k0, k1, self.lo, self.hi), self.su.flat.kernel_args, rules,
+            self.ramp, NARROW, store, self.scratch,
         )  # fmt: skip
 
     def refill(

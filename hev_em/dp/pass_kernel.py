@@ -97,28 +97,20 @@ def _store(
 def plain_pass(
     vpad: FloatArray,
     pad: int,
-    k0: int,
-    k1: int,
-    lo_arr: IntArray,
-    hi_arr: IntArray,
-    pieces: FloatArray,
-    p_start: IntArray,
-    floor_m: IntArray,
-    floor_c: FloatArray,
-    has_floor: BoolArray,
-    off_a: IntArray,
-    off_b: IntArray,
-    has_off: BoolArray,
+    span: tuple,
+    moves: tuple,
     ramp: FloatArray,
     narrow: int,
-    rows: FloatArray,
-    row0: int,
-    base: FloatArray,
-    relative: bool,
+    store: tuple,
     scratch: FloatArray,
 ) -> None:
     """Stages k1-1 .. k0 of the DP with one engine state (vpad of shape (1, ...)): every
-    decision of the stage on the one row (hev_em.dp.backward.solve_backward)."""
+    decision of the stage on the one row (hev_em.dp.backward.solve_backward). span:
+    (k0, k1, lo, hi), lo and hi each stage's node range; moves: FlatMoves.kernel_args;
+    store: (rows, row0, base, relative)."""
+    k0, k1, lo_arr, hi_arr = span
+    pieces, p_start, floor_m, floor_c, has_floor, off_a, off_b, has_off = moves
+    rows, row0, base, relative = store
     m_nodes = rows.shape[-1]
     vk = np.empty((1, m_nodes))
     for k in range(k1 - 1, k0 - 1, -1):
@@ -134,33 +126,23 @@ def plain_pass(
 def engine_pass(
     vpad: FloatArray,
     pad: int,
-    k0: int,
-    k1: int,
-    lo_arr: IntArray,
-    hi_arr: IntArray,
-    pieces: FloatArray,
-    p_start: IntArray,
-    floor_m: IntArray,
-    floor_c: FloatArray,
-    has_floor: BoolArray,
-    off_a: IntArray,
-    off_b: IntArray,
-    has_off: BoolArray,
-    may_stop: BoolArray,
-    may_start: BoolArray,
-    start_g: float,
+    span: tuple,
+    moves: tuple,
+    rules: tuple,
     ramp: FloatArray,
     narrow: int,
-    rows: FloatArray,
-    row0: int,
-    base: FloatArray,
-    relative: bool,
+    store: tuple,
     scratch: FloatArray,
 ) -> None:
     """Stages k1-1 .. k0 over (engine state, node) of hev_em.dp.engine_dp: rows 0 .. c_on - 1
     are (on, c = 1 ..), the rest (off, c = 1 ..); the engine-on states take the stage's
     pieces and floor move, the engine-off states its window; may_stop[k, c - 1] /
-    may_start[k, c - 1]: at stage k the state's c steps lasted their minimum."""
+    may_start[k, c - 1]: at stage k the state's c steps lasted their minimum; rules:
+    (may_stop, may_start, start fuel); span, moves and store as plain_pass's."""
+    k0, k1, lo_arr, hi_arr = span
+    pieces, p_start, floor_m, floor_c, has_floor, off_a, off_b, has_off = moves
+    may_stop, may_start, start_g = rules
+    rows, row0, base, relative = store
     c_on, c_off = may_stop.shape[1], may_start.shape[1]
     n_s, m_nodes = c_on + c_off, rows.shape[-1]
     on_all = np.empty((c_on, m_nodes))

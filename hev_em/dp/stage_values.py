@@ -280,23 +280,12 @@ def scratch_size(pieces: FloatArray, off_a: int, off_b: int, has_off: bool) -> i
 
 @jit()
 def stage_values(
-    vpad: FloatArray,
-    pad: int,
-    lo: int,
-    hi: int,
-    pieces: FloatArray,
-    floor_m: int,
-    floor_cost: float,
-    has_floor: bool,
-    off_a: int,
-    off_b: int,
-    has_off: bool,
-    ramp: FloatArray,
-    narrow: int,
+    vpad: FloatArray, pad: int, lo: int, hi: int, packed: tuple, ramp: FloatArray, narrow: int
 ) -> FloatArray:
     """V_k on nodes lo..hi for each row of vpad (V_{k+1}, padded by pad): the least over
-    the stage's pieces, its rounded-down lowest move and its engine-off window; +inf
-    where a row has no decision."""
+    the stage's pieces, its rounded-down lowest move and its engine-off window (`packed`,
+    Moves.packed); +inf where a row has no decision."""
+    pieces, floor_m, floor_cost, has_floor, off_a, off_b, has_off = packed
     n = hi - lo + 1
     out = np.empty((vpad.shape[0], n))
     a = np.empty(scratch_size(pieces, off_a, off_b, has_off))
