@@ -48,14 +48,14 @@ class StartAwareLaw:
         return self.start_share * r.start_fuel_g / max(self.horizon_s, r.min_on_s)
 
     def average(self, g_gps: float, dt_s: float) -> float:
-        """(E10): g_bar += min(dt / T_g, 1) (g - g_bar); the first tick, or a step as long
+        """(E10): g_bar += (dt / T_g) (g - g_bar); the first tick, or a step as long
         as T_g (T_g = 0), takes g itself (not g_bar + (g - g_bar), which may round), so a
         law with T_g <= dt keeps nothing across ticks. A restarted em_node starts again from
         its first tick's g: safe to lose."""
         if self.g_bar_gps is None or dt_s >= self.average_s:
             self.g_bar_gps = g_gps
         else:
-            self.g_bar_gps += min(dt_s / self.average_s, 1.0) * (g_gps - self.g_bar_gps)
+            self.g_bar_gps += dt_s / self.average_s * (g_gps - self.g_bar_gps)
         return self.g_bar_gps
 
     def decide(
