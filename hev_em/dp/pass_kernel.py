@@ -19,7 +19,8 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from hev_em.dp.stage_values import jit, rows_values
+from hev_em.dp.stage_values import rows_values
+from hev_em.model.compiled import jit
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]

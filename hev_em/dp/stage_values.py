@@ -19,12 +19,10 @@ A + B*m grams.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Any
-
 import numpy as np
 import numpy.typing as npt
-from numba import njit
+
+from hev_em.model.compiled import jit
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -33,19 +31,6 @@ CHUNK = 512
 
 #: Windows at least this wide take van Herk-Gil-Werman (3 passes), narrower ones doubling.
 VHGW_MIN = 8
-
-
-def jit(fastmath: Any = False) -> Callable[[Any], Any]:
-    """njit(cache=True), or without the cache where numba finds no cache directory to write
-    (its "no locator" RuntimeError, as hev_em/sim/batch.py::_kernels handles it)."""
-
-    def wrap(f: Any) -> Any:
-        try:
-            return njit(cache=True, fastmath=fastmath)(f)
-        except RuntimeError:
-            return njit(fastmath=fastmath)(f)
-
-    return wrap
 
 
 @jit(fastmath={"nnan"})

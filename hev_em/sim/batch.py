@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from hev_em.model.compiled import jit
 from hev_em.model.demand import DemandSeries
 from hev_em.model.engine_state import TIME_TOL_S, EngineState, StartRules
 from hev_em.model.topology import Topology
@@ -310,15 +311,8 @@ def _advance(
 @cache
 def _kernels() -> tuple[Callable[..., Any], ...]:
     """_prelude, _choose and _advance compiled by numba on first use (importing this module does not
-    load numba). cache=True compiles them once per install, then loads them; where no cache
-    directory is writable (a read-only install without a home) each process compiles them."""
-    from numba import njit
-
-    kernels = (_prelude, _choose, _advance)
-    try:
-        return tuple(njit(cache=True)(f) for f in kernels)
-    except RuntimeError:  # numba: "cannot cache function ...: no locator available"
-        return tuple(njit(f) for f in kernels)
+    load numba), cached as hev_em.model.compiled says."""
+    return tuple(jit()(f) for f in (_prelude, _choose, _advance))
 
 
 def simulate_batch(
@@ -383,8 +377,7 @@ def _loop(table: DriveTable, rc: _Runs) -> BatchResult:
                 sources = ref_sources + points
                 for g, (_, sel) in enumerate(own):
                     ri[sel] = table.n_models + g
-        n_unknown = choose(ri, lam, on, for_s, arrays, consts, choice)
-        if n_unknown:
+        if choose(ri, lam, on, for_s, arrays, consts, choice):
             fill_flows(table, d, row, arrays, sources, ri, choice)
         nxt = spare
         advance(ri, choice, dt, state, arrays, rc.start_fuel, (*nxt, rec_p[k], rec_f[k], ok))
