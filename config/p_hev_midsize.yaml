@@ -87,8 +87,7 @@ strategy:
   api_height_tau_s: 900.0 # (A2) a climb's energy is expected back for ~15 min
   api_band_soe: 0.015     # (A8) beyond this error the P term acts from the law's band edge (tuned, round 4)
   api_band_tol: 0.1       # (A8) a band ends where P_s moves by 0.1 P_b,max
-  # Engine starts in the law (docs/engine_starts.md (E4)-(E6), (E10)-(E11)), tuned on the six
+  # Engine starts in the law (docs/engine_starts.md (E4)-(E6)), tuned on the six
   # bundled cycles only (tools/tune_starts.py); with free starts none of them acts.
   start_horizon_s: 10.0   # (E4)-(E5) T_a: a switch is taken as kept this long (at least its minimum time)
   start_share: 0.5        # (E4)-(E5) a: the start's share of a start fuel, the stop takes 1 - a
-  start_average_s: 0.0   # (E10) T_g = 0: the tick's own advantage; this engine's efficiency follows the wheel demand, so averaging would blur what matters (on the bundled cycles it costs fuel here)

@@ -139,8 +139,7 @@ strategy:
   api_height_tau_s: 900.0 # (A2) a climb's energy is expected back for ~15 min
   api_band_soe: 0.015     # (A8) beyond this error the P term acts from the law's band edge (tuned, round 4)
   api_band_tol: 0.1       # (A8) a band ends where P_s moves by 0.1 P_b,max
-  # Engine starts in the law (docs/engine_starts.md (E4)-(E6), (E10)-(E11)), tuned on the six
+  # Engine starts in the law (docs/engine_starts.md (E4)-(E6)), tuned on the six
   # bundled cycles only (tools/tune_starts.py); with free starts none of them acts.
   start_horizon_s: 10.0   # (E4)-(E5) T_a: a switch is taken as kept this long (at least its minimum time)
   start_share: 0.5        # (E4)-(E5) a: the start's share of a start fuel, the stop takes 1 - a
-  start_average_s: 1.2    # (E10) T_g: the series engine runs on its e-line whatever the wheels do, so the advantage of running moves with lambda, not the demand; at 1 Hz this damps its tick-to-tick flicker (the battery kink). Longer averages cut starts further but end ecms-pi 0.021-0.04 from SOE_ref on NEDC, FTP-75 or HWFET (1.33 s: FTP-75 0.021; 3 s: NEDC 0.038), docs/engine_starts.md

@@ -45,8 +45,7 @@ _ADDED_KEYS: dict[str, tuple[type[BaseModel], tuple[str, ...]]] = {
     "transmission": (TransmissionParams, ("efficiency",)),
     "strategy": (
         StrategyParams,
-        ("start_share", "start_horizon_s", "start_average_s")
-        + ("api_pot_share", "api_band_soe", "api_band_tol"),
+        ("start_share", "start_horizon_s") + ("api_pot_share", "api_band_soe", "api_band_tol"),
     ),
 }
 OMITTED_AT_DEFAULT: tuple[tuple[str, str, object], ...] = tuple(

@@ -200,15 +200,12 @@ class StrategyParams(_Strict):
     api_horizon_s: float = Field(default=1800.0, gt=0.0, lt=1e6)  # (A7) T_h, forgetting time
     api_prior_s: float = Field(default=120.0, gt=0.0, lt=1e6)  # (A7) T_0, weight of lambda0
     api_guard: float = Field(default=0.05, ge=0.0, lt=0.5)  # (A3) reference kept this far inside
-    # Engine starts in the law (docs/engine_starts.md (E4)-(E5), (E10)-(E11)): a switch is
-    # taken as kept for start_horizon_s (T_a, at least the minimum time it starts), and
-    # start_share (a) of a start is charged to the start, the rest to the stop (one setting
-    # for every car); the advantage of running is averaged over start_average_s (T_g, (E10);
-    # at most a step: the tick's own), which suits a car whose engine speed is free of the
-    # wheels (the series car). Chosen on the six bundled cycles (tools/tune_starts.py).
+    # Engine starts in the law (docs/engine_starts.md (E4)-(E5)): a switch is taken as kept
+    # for start_horizon_s (T_a, at least the minimum time it starts), and start_share (a) of
+    # a start is charged to the start, the rest to the stop (one setting for every car).
+    # Chosen on the six bundled cycles (tools/tune_starts.py).
     start_horizon_s: float = Field(default=10.0, gt=0.0, lt=1e4)
     start_share: float = Field(default=0.5, ge=0.0, le=1.0)
-    start_average_s: float = Field(default=0.0, ge=0.0, lt=1e4)
 
     @model_validator(mode="after")
     def _check(self) -> StrategyParams:

@@ -15,7 +15,7 @@ step loop goes over the drive once; inside a step three compiled loops over the 
 
 A (run, step) the table does not answer exactly (the SOE window binds at the run's E_s,
 the command is one the plant projects or falls back from, the law falls back, the command
-breaks a minimum time, the law averages across ticks (E10)) takes a row at the run's own
+breaks a minimum time) takes a row at the run's own
 E_s (shared with the runs at the same E_s) or the scalar code itself (the run's
 EcmsStrategy.step and Plant.step on its state), so every run equals its single run bit for
 bit (docs/batch.md).
@@ -148,7 +148,6 @@ class _Runs:
         self.lam_max = pi_field("lambda_max_gpj", np.inf)
         rules = [StartRules.of(m.vehicle.engine) for m in ms]
         laws = [single_strategy(m, BatchRun(), table.modes).starts for m in ms]
-        dt_min_s = float(np.min(table.demand.dt_s))
 
         def per_model(values: Sequence[float]) -> FloatArray:
             return np.asarray(values, dtype=np.float64)[self.mid]
@@ -160,9 +159,6 @@ class _Runs:
         self.stop_after = per_model([r.min_on_s - TIME_TOL_S for r in rules])  # may_stop
         self.start_after = per_model([r.min_off_s - TIME_TOL_S for r in rules])  # may_start
         self.free = np.array([r.free for r in rules])[self.mid]
-        # the kernel's law: free starts, or (E4)-(E6) on the tick's own advantage (E10)
-        kernel = [r.free or a.average_s <= dt_min_s for r, a in zip(rules, laws, strict=True)]
-        self.kernel = np.array(kernel)[self.mid]
         self.pen_stop = per_model([a.penalty_gps(EngineState(True, 0.0)) for a in laws])
         self.pen_start = per_model([a.penalty_gps(EngineState(False, 0.0)) for a in laws])
         self.plants = [Plant(m, soe0) for m in ms]
@@ -221,18 +217,17 @@ def _choose(
 ) -> int:
     """The law's decision for every run whose row index ri >= 0, as the scalar code does it:
     EcmsLaw.solve_engine_on's pass (51)-(53) with its tie rule, solve_engine_off (59), then
-    (61) or StartAwareLaw.decide (E4)-(E6), (E11) on the tick's own advantage. rule_ok False:
-    the law falls back, the command switches inside a minimum time, the law averages across
-    ticks, or a run's own row asks it. Returns how many chosen commands have no known flow
-    yet (NaN in `unknown`)."""
+    (61) or StartAwareLaw.decide (E4)-(E6). rule_ok False: the law falls back, the command
+    switches inside a minimum time, or a run's own row asks it. Returns how many chosen
+    commands have no known flow yet (NaN in `unknown`)."""
     on_p, on_f, on_v, fl_p, _, _, on_ok, off_p, off_fp, _, _, off_ok = row
-    free, kernel, stop_after, start_after, pen_stop, pen_start = rc
+    free, stop_after, start_after, pen_stop, pen_start = rc
     eng_out, cand_out, side_out, rule_ok, unknown = out
     n_unknown = 0
     for r in range(ri.size):
         i = ri[r]
         unknown[r] = False
-        if i < 0 or not kernel[r]:
+        if i < 0:
             eng_out[r], cand_out[r], side_out[r], rule_ok[r] = False, 0, 0, False
             continue
         lam_r, prev = lam[r], on[r]
@@ -258,8 +253,8 @@ def _choose(
         elif not may:
             eng = prev if (has_on if prev else has_off) else not prev
         elif has_on and has_off:
-            g = cost_off - best_c  # (E10) with T_g <= dt: the tick's own advantage
-            eng = not g < -pen_stop[r] if prev else g > pen_start[r]  # (E5), (E4), (E11)
+            g = cost_off - best_c  # H_0 - H_1 of the tick
+            eng = not g < -pen_stop[r] if prev else g > pen_start[r]  # (E5), (E4)
         else:
             eng = not has_off
         eng_out[r], cand_out[r], side_out[r] = eng, bj, side
@@ -356,7 +351,7 @@ def _loop(table: DriveTable, rc: _Runs) -> BatchResult:
     rec_on = np.empty((k_steps, n), dtype=np.bool_)
     ok, ri = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.intp)
     choice: Arrays = tuple(np.empty(n, t) for t in (np.bool_, np.intp, np.intp, np.bool_, np.bool_))
-    consts = (rc.free, rc.kernel, rc.stop_after, rc.start_after, rc.pen_stop, rc.pen_start)
+    consts = (rc.free, rc.stop_after, rc.start_after, rc.pen_stop, rc.pen_start)
     pi = (rc.is_pi, rc.lam0, rc.k_p, rc.k_i, rc.soe_ref, rc.kin, rc.lam_min, rc.lam_max, rc.e_cap)
     window = (rc.e_min, rc.e_max, rc.p_s_lo, rc.p_s_hi)
     ref_sources = [(m, float(e)) for m, e in enumerate(table.reference_e_s_j)]

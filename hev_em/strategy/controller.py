@@ -86,7 +86,6 @@ class EcmsStrategy:
 
     def reset(self) -> None:
         self.lam.reset()
-        self.starts.reset()
 
 
 class AdaptiveEcmsStrategy:
@@ -126,7 +125,6 @@ class AdaptiveEcmsStrategy:
     def reset(self) -> None:
         self.lam.reset()
         self.horizon.reset()
-        self.starts.reset()
 
 
 def _command(d: Demand, dec: Decision, lam: float) -> Command:
@@ -138,10 +136,9 @@ def _command(d: Demand, dec: Decision, lam: float) -> Command:
 
 
 def _start_law(law: EcmsLaw) -> StartAwareLaw:
-    """(E4)-(E6), (E10)-(E11) around the law, with the settings of the vehicle's strategy
-    section."""
+    """(E4)-(E6) around the law, with the settings of the vehicle's strategy section."""
     st = law.plant.vehicle.strategy
-    return StartAwareLaw(law, st.start_horizon_s, st.start_share, st.start_average_s)
+    return StartAwareLaw(law, st.start_horizon_s, st.start_share)
 
 
 def adaptive_strategy_from_config(

@@ -89,9 +89,8 @@ def assert_runs_equal(
 def test_each_batch_run_equals_its_single_run(
     file: str, cycle: str, stop: int, n: int, soe0: float
 ) -> None:
-    """The file's car with its start costs and its free-start twin. The compiled loops do
-    most steps of both, but of a car whose law averages the advantage of running across
-    ticks ((E10) with T_g longer than a step: the series car) the scalar code does all."""
+    """The file's car with its start costs and its free-start twin: the compiled loops do
+    most steps of both."""
     costs = _model(file)
     demand = _drive(file, cycle, 0, stop)
     for model in (costs, make_topology(paper_vehicle(costs.vehicle))):
@@ -99,10 +98,6 @@ def test_each_batch_run_equals_its_single_run(
         res = simulate_batch(model, demand, runs, soe0=soe0)
         assert res.n_runs == len(runs) and res.p_s_w.shape == (len(runs), demand.n_steps)
         assert_runs_equal([model], demand, runs, res, list(range(len(runs))), soe0)
-        law = single_strategy(model, runs[0]).starts
-        if not law.rules.free and law.average_s > float(np.min(demand.dt_s)):
-            assert (res.scalar_steps == demand.n_steps).all()
-            continue
         # the sweep reaches the SOE window, where the table alone cannot answer
         assert res.scalar_steps.sum() > 0
         assert res.scalar_steps.sum() < 0.2 * len(runs) * demand.n_steps

@@ -56,8 +56,8 @@ def test_a_switch_needs_the_other_branch_cheaper_by_its_share() -> None:
         on = plain.solve_engine_on(d, E_S, lam)
         off = plain.solve_engine_off(d, E_S, lam)
         assert on is not None and off is not None
-        stop = not _law().decide(d, E_S, lam, free_on).engine_on  # fresh: (E10) is this g
-        start = _law().decide(d, E_S, lam, free_off).engine_on
+        stop = not law.decide(d, E_S, lam, free_on).engine_on
+        start = law.decide(d, E_S, lam, free_off).engine_on
         g = off.cost_gps - on.cost_gps
         assert stop == (g < -law.penalty_gps(free_on))
         assert start == (g > law.penalty_gps(free_off))
@@ -80,29 +80,3 @@ def test_free_starts_are_the_law_61() -> None:
     for d in NEDC[::7]:
         for engine in (EngineState(True, 0.5), EngineState(False, 0.5), None):
             assert law.decide(d, E_S, LAM, engine) == plain.decide(d, E_S, LAM)
-
-
-def test_the_average_follows_e10_and_is_forgotten_on_reset() -> None:
-    law = StartAwareLaw(EcmsLaw(MODEL), 10.0, 0.5, average_s=4.0)
-    assert law.average(2.0, 1.0) == 2.0  # the first tick takes g
-    assert law.average(-2.0, 1.0) == pytest.approx(2.0 + 0.25 * (-2.0 - 2.0))
-    assert law.average(5.0, 8.0) == 5.0  # a step longer than T_g takes g
-    law.reset()
-    assert law.g_bar_gps is None
-    plain = StartAwareLaw(EcmsLaw(MODEL), 10.0, 0.5)  # T_g = 0: the tick's own g
-    assert plain.average(1.0, 1.0) == 1.0 and plain.average(-3.0, 1.0) == -3.0
-
-
-def test_an_averaged_law_does_not_start_on_one_tick_of_advantage() -> None:
-    """(E11) on (E10): after a long run of ticks where off is far cheaper, one tick where on
-    is cheaper by more than the start's share does not start the engine; the tick alone
-    (T_g = 0) does."""
-    avg = StartAwareLaw(EcmsLaw(MODEL), 10.0, 0.5, average_s=30.0)
-    off_state = EngineState(False, 100.0)
-    avg.g_bar_gps = -1.0  # a long history of a cheaper engine-off branch
-    for d, lam in ((d, lam) for d in _both_feasible() for lam in (LAM, 2.0 * LAM)):
-        fresh = _law()
-        if fresh.decide(d, E_S, lam, off_state).engine_on:  # the tick alone starts
-            assert not avg.decide(d, E_S, lam, off_state).engine_on
-            return
-    raise AssertionError("no NEDC tick where the tick's own advantage starts the engine")

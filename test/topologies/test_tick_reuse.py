@@ -73,7 +73,7 @@ def _rule_61(law: EcmsLaw, d: Demand, e_s: float, lam: float) -> Decision:
 def _rule_e4_e6(
     law: StartAwareLaw, d: Demand, e_s: float, lam: float, eng: EngineState
 ) -> Decision:
-    """(E4)-(E6), (E10)-(E11) over the two branches of (51)-(59), docs/engine_starts.md."""
+    """(E4)-(E6) over the two branches of (51)-(59), docs/engine_starts.md."""
     base = law.law
     if law.rules.free:
         return _rule_61(base, d, e_s, lam)
@@ -85,8 +85,8 @@ def _rule_e4_e6(
         best = on if off is None else off
     else:
         pen = law.penalty_gps(eng)
-        g = off.cost_gps - on.cost_gps  # a fresh law: (E10)'s average is this tick's g
-        stays_or_starts = g >= -pen if eng.on else g > pen  # (E5) or (E4), with (E11)
+        g = off.cost_gps - on.cost_gps
+        stays_or_starts = g >= -pen if eng.on else g > pen  # (E5) or (E4)
         best = on if stays_or_starts else off
     return best if best is not None else safe_decision(base.plant, d, e_s)
 
@@ -102,7 +102,7 @@ def test_the_decision_is_the_rule_over_both_branches(
     lam = data.draw(lambdas)
     assert repr(law.decide(_fresh(d), e_s, lam)) == repr(_rule_61(law, _fresh(d), e_s, lam))
     st_ = v.strategy
-    starts = StartAwareLaw(law, st_.start_horizon_s, st_.start_share, st_.start_average_s)
+    starts = StartAwareLaw(law, st_.start_horizon_s, st_.start_share)
     on = data.draw(st.booleans())
     limit = max(v.engine.min_on_s, v.engine.min_off_s, 1.0)
     eng = EngineState(on, data.draw(st.floats(0.0, 2.0 * limit)))
