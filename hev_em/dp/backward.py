@@ -69,8 +69,9 @@ class Moves:
 
     @cached_property
     def packed(self) -> tuple[FloatArray, int, float, bool, int, int, bool]:
-        """The moves as hev_em.dp.stage_values.stage_values takes them (after vpad, pad,
-        lo, hi): pieces as rows (m_a, m_b, A, B), the floor move, the engine-off window."""
+        """The moves as one stage's arguments of hev_em.dp.stage_values.rows_values: pieces
+        as rows (m_a, m_b, A, B), the floor move, the engine-off window (flat_moves lays
+        them out for every stage of the pass)."""
         pieces = np.array(
             [(p.m_a, p.m_b, p.a_g, p.b_g) for p in self.pieces], dtype=np.float64
         ).reshape(-1, 4)
@@ -255,18 +256,6 @@ class Setup:
     i_ref: int
     top: int
 
-    def bounds(self, k: int, b_lo: int, b_hi: int, grid: Grid) -> tuple[int, int]:
-        """Nodes of step k both reachable from SOE0 and able to reach [b_lo, b_hi] of k+1."""
-        r = self.moves[k].m_range
-        assert r is not None
-        lo = max(self.reach[k][0], b_lo - r[1])
-        hi = min(self.reach[k][1], b_hi - r[0], grid.n_valid(k) - 1)
-        if lo > hi:
-            raise DpInfeasibleError(
-                f"step {k}: no state reachable from SOE0 can still reach the end constraint"
-            )
-        return lo, hi
-
     @cached_property
     def flat(self) -> FlatMoves:
         return flat_moves(self.moves)
@@ -274,8 +263,10 @@ class Setup:
     def ranges(
         self, grid: Grid, b_lo: int, b_hi: int
     ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
-        """Setup.bounds of every stage k = N-1 .. 0 from the end window [b_lo, b_hi], as
-        arrays lo[k], hi[k] (DpInfeasibleError at the first empty one, counting down)."""
+        """The node range lo[k]..hi[k] of every stage k = N-1 .. 0 from the end window [b_lo,
+        b_hi]: reachable from SOE0 and able to reach the next stage's range
+        (hev_em.dp.pass_kernel.pass_bounds); DpInfeasibleError at the first empty one,
+        counting down."""
         from hev_em.dp.pass_kernel import pass_bounds  # compiled: load numba on first use
 
         n = len(self.moves)
@@ -286,8 +277,9 @@ class Setup:
             n_valid_all(grid), b_lo, b_hi, lo, hi,
         )  # fmt: skip
         if k >= 0:
-            self.bounds(k, int(lo[k + 1]) if k + 1 < n else b_lo,
-                        int(hi[k + 1]) if k + 1 < n else b_hi, grid)  # fmt: skip
+            raise DpInfeasibleError(
+                f"step {k}: no state reachable from SOE0 can still reach the end constraint"
+            )
         return lo, hi
 
 
@@ -363,18 +355,6 @@ def solve_backward(
 
 def scratch(fm: FlatMoves) -> FloatArray:
     """Scratch the pass kernels need (hev_em.dp.stage_values.rows_values)."""
-    from hev_em.dp.stage_values import CHUNK  # compiled module: load numba on first use
+    from hev_em.dp.stage_values import scratch_size  # compiled module: load numba on first use
 
-    return np.empty(2 * (CHUNK + fm.widest))
-
-
-def _stage_values(
-    vpad: FloatArray, pad: int, lo: int, hi: int, mv: Moves, ramp: FloatArray
-) -> FloatArray:
-    """V_k on nodes lo..hi from V_{k+1} (in vpad), all decisions of the stage; vpad may
-    hold several value rows (one per engine state), each answered in its own row."""
-    from hev_em.dp.stage_values import stage_values  # compiled: load numba on first use
-
-    rows = vpad if vpad.ndim == 2 else vpad[None, :]
-    out = stage_values(rows, pad, lo, hi, mv.packed, ramp, NARROW)
-    return out if vpad.ndim == 2 else out[0]
+    return np.empty(scratch_size(fm.widest))

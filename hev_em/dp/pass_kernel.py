@@ -40,7 +40,7 @@ def pass_bounds(
     hi_out: IntArray,
 ) -> int:
     """Node range of each stage k = N-1 .. 0: reachable from SOE0 (reach) and able to reach
-    the next stage's range (moves r_lo..r_hi), below n_valid (Setup.bounds). Returns -1, or
+    the next stage's range (moves r_lo..r_hi), below n_valid (Setup.ranges). Returns -1, or
     the first stage (counting down) with an empty range."""
     for k in range(reach_lo.size - 1, -1, -1):
         lo = max(reach_lo[k], b_lo - r_hi[k])

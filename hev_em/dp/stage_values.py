@@ -170,7 +170,7 @@ def rows_values(
 ) -> None:
     """out[s - s0, :n] = V_k on nodes lo .. lo + n - 1 for rows s0 .. s1 - 1 of vpad: the least
     over pieces q0 .. q1 - 1, the rounded-down lowest move and the engine-off window; +inf
-    where a row has no decision. a: scratch of at least scratch_size of these moves.
+    where a row has no decision. a: scratch of at least scratch_size(widest window).
 
     ref (a row in s0..s1-1, or -1): a chunk of another row whose V_{k+1} equals row ref's
     over every node its moves reach takes ref's values, which are the same arithmetic on the
@@ -252,30 +252,8 @@ def _same(x: FloatArray, y: FloatArray, i0: int, i1: int) -> bool:
     return True
 
 
-@jit()
-def scratch_size(pieces: FloatArray, off_a: int, off_b: int, has_off: bool) -> int:
-    """Length of the scratch rows_values needs for these moves."""
-    w = 1
-    for q in range(pieces.shape[0]):
-        w = max(w, int(pieces[q, 1] - pieces[q, 0]) + 1)
-    if has_off:
-        w = max(w, off_b - off_a + 1)
-    return 2 * (CHUNK + w)
-
-
-@jit()
-def stage_values(
-    vpad: FloatArray, pad: int, lo: int, hi: int, packed: tuple, ramp: FloatArray, narrow: int
-) -> FloatArray:
-    """V_k on nodes lo..hi for each row of vpad (V_{k+1}, padded by pad): the least over
-    the stage's pieces, its rounded-down lowest move and its engine-off window (`packed`,
-    Moves.packed); +inf where a row has no decision."""
-    pieces, floor_m, floor_cost, has_floor, off_a, off_b, has_off = packed
-    n = hi - lo + 1
-    out = np.empty((vpad.shape[0], n))
-    a = np.empty(scratch_size(pieces, off_a, off_b, has_off))
-    rows_values(
-        vpad, 0, vpad.shape[0], pad, lo, n, pieces, 0, pieces.shape[0], floor_m, floor_cost,
-        has_floor, off_a, off_b, has_off, ramp, narrow, out, a,
-    )  # fmt: skip
-    return out
+def scratch_size(widest: int) -> int:
+    """Length of the scratch rows_values needs when no window of its moves (a piece or the
+    engine-off window) is wider than `widest` moves: two halves (_piece_fold's g and h),
+    each a chunk plus the window."""
+    return 2 * (CHUNK + widest)

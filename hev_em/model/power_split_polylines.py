@@ -1,7 +1,7 @@
 """The S/P-HEV polylines of one tick, compiled: engine speeds, points, phi, the best point.
 
 power_split_envelope's module doc states the method; this module is its arithmetic
-in numba (cache=True), one call per tick instead of a few hundred numpy calls. It
+in numba (hev_em.model.compiled.jit), one call per tick instead of a few hundred numpy calls. It
 does the same IEEE operations in the same order as numpy does them (np.interp's
 formula for the full-load torque, engine_map's bilinear map, np.minimum /
 np.maximum / np.clip on ties), so the points are those of the numpy version bit
@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
-from numba import njit
 
+from hev_em.model.compiled import jit
 from hev_em.model.rising_hull import _rising_hull
 
 FloatArray = npt.NDArray[np.float64]
@@ -24,19 +24,19 @@ BoolArray = npt.NDArray[np.bool_]
 MgConsts = tuple[float, float, float, float]
 
 
-@njit(cache=True)
+@jit()
 def _lesser(a: float, b: float) -> float:
     """np.minimum of two finite floats (b on ties, as numpy)."""
     return a if a < b else b
 
 
-@njit(cache=True)
+@jit()
 def _greater(a: float, b: float) -> float:
     """np.maximum of two finite floats (b on ties, as numpy)."""
     return a if a > b else b
 
 
-@njit(cache=True)
+@jit()
 def _clip(x: float, lo: float, hi: float) -> float:
     """np.clip of a float, lo <= hi (x itself on ties, as numpy)."""
     if x < lo:
@@ -46,7 +46,7 @@ def _clip(x: float, lo: float, hi: float) -> float:
     return x
 
 
-@njit(cache=True)
+@jit()
 def _right(grid: FloatArray, x: float) -> int:
     """np.searchsorted(grid, x, side='right'): how many entries are <= x."""
     lo, hi = 0, grid.size
@@ -59,7 +59,7 @@ def _right(grid: FloatArray, x: float) -> int:
     return lo
 
 
-@njit(cache=True)
+@jit()
 def interp(x: float, xp: FloatArray, fp: FloatArray) -> float:
     """np.interp at one x, its formula: held beyond the ends, exact at nodes."""
     n = xp.size
@@ -74,7 +74,7 @@ def interp(x: float, xp: FloatArray, fp: FloatArray) -> float:
     return slope * (x - xp[j]) + fp[j]
 
 
-@njit(cache=True)
+@jit()
 def bracket(grid: FloatArray, x: float) -> tuple[int, float]:
     """engine_map._bracket at one x: cell index and local coordinate (clamped)."""
     xc = _clip(x, grid[0], grid[grid.size - 1])
@@ -82,7 +82,7 @@ def bracket(grid: FloatArray, x: float) -> tuple[int, float]:
     return i, (xc - grid[i]) / (grid[i + 1] - grid[i])
 
 
-@njit(cache=True)
+@jit()
 def fuel_at(table: FloatArray, i: int, u: float, torque: FloatArray, tau: float) -> float:
     """EngineMap.fuel_rate_gps at one torque, the speed cell (i, u) given."""
     j, v = bracket(torque, tau)
@@ -91,7 +91,7 @@ def fuel_at(table: FloatArray, i: int, u: float, torque: FloatArray, tau: float)
     return low * (1.0 - u) + high * u
 
 
-@njit(cache=True)
+@jit()
 def zero_torque_point(
     speed: FloatArray, torque: FloatArray, table: FloatArray, lo: float, hi: float
 ) -> tuple[float, float]:
@@ -114,7 +114,7 @@ def zero_torque_point(
     return best_w, best_f
 
 
-@njit(cache=True)
+@jit()
 def tick_rows(grid: FloatArray, lo: float, hi: float, mech: float) -> FloatArray:
     """Sorted distinct speeds: lo, hi, mech if strictly inside, the grid strictly inside."""
     out = np.empty(grid.size + 3)
@@ -141,13 +141,13 @@ def tick_rows(grid: FloatArray, lo: float, hi: float, mech: float) -> FloatArray
     return out[:n].copy()
 
 
-@njit(cache=True)
+@jit()
 def _elec(p: float, mg: MgConsts) -> float:
     """Inverse of (7) (power_split_envelope._elec)."""
     return _lesser(p / mg[2], mg[3] * p)
 
 
-@njit(cache=True)
+@jit()
 def _p_b(
     k1: float, k2: float, t: float, p_split: float, p_l: float, mg1: MgConsts, mg2: MgConsts
 ) -> float:
@@ -155,7 +155,7 @@ def _p_b(
     return _elec(k1 * t, mg1) + _elec(k2 * t - p_split, mg2) - p_l
 
 
-@njit(cache=True)
+@jit()
 def _sort_row(a: FloatArray) -> None:
     """Insertion sort in place: the rows come nearly sorted."""
     for k in range(1, a.size):
@@ -167,7 +167,7 @@ def _sort_row(a: FloatArray) -> None:
         a[m + 1] = v
 
 
-@njit(cache=True)
+@jit()
 def polylines(
     rows: FloatArray,
     omega_r: float,
@@ -243,7 +243,7 @@ def polylines(
     return tau, p_s, fuel, ok
 
 
-@njit(cache=True)
+@jit()
 def hull_of(
     p_s: FloatArray,
     fuel: FloatArray,
@@ -276,7 +276,7 @@ def hull_of(
     return _rising_hull(x[:c], y[:c], merge_w)
 
 
-@njit(cache=True)
+@jit()
 def best_point(
     tau: FloatArray, p_s: FloatArray, fuel: FloatArray, ok: BoolArray, p: float, tol_w: float
 ) -> tuple[int, float, float]:

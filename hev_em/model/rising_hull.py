@@ -3,7 +3,7 @@
 phi of (66) is the nondecreasing part of the lower convex hull of a tick's engine
 points over P_s (power_split_envelope), a few thousand points per tick. This is
 convex.py's monotone chain (the same chord test, the same IEEE arithmetic) in numba
-(cache=True), after two exact reductions: points left of the least-fuel point and
+(hev_em.model.compiled.jit), after two exact reductions: points left of the least-fuel point and
 points clearly above a cheap upper bound of the hull are dropped before sorting
 (_near_hull; docs/topologies.md, "Speed", argues why that leaves the hull as it was),
 then the Pareto front, then the chain. test/model/test_power_split_polylines.py holds it
@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
-from numba import njit
+
+from hev_em.model.compiled import jit
 
 FloatArray = npt.NDArray[np.float64]
 IndexArray = npt.NDArray[np.intp]
@@ -28,7 +29,7 @@ NEAR_HULL_REL = 1e-7
 N_BUCKETS = 64
 
 
-@njit(cache=True)
+@jit()
 def _chain(x: FloatArray, y: FloatArray, merge: bool, merge_w: float) -> IndexArray:
     """Monotone chain over points sorted by x: indices of the lower hull."""
     hull = np.empty(x.size, dtype=np.intp)
@@ -48,7 +49,7 @@ def _chain(x: FloatArray, y: FloatArray, merge: bool, merge_w: float) -> IndexAr
     return hull[:m].copy()
 
 
-@njit(cache=True)
+@jit()
 def _near_hull(x: FloatArray, y: FloatArray) -> IndexArray:
     """Indices of the points that may lie on the rising lower hull (a superset).
 
@@ -107,7 +108,7 @@ def _near_hull(x: FloatArray, y: FloatArray) -> IndexArray:
     return keep[:c].copy()
 
 
-@njit(cache=True)
+@jit()
 def _polyline_at(hx: FloatArray, hy: FloatArray, x: float) -> float:
     """The polyline through (hx, hy), hx increasing, at x within its span."""
     if hx.size == 1:
@@ -116,7 +117,7 @@ def _polyline_at(hx: FloatArray, hy: FloatArray, x: float) -> float:
     return hy[s - 1] + (hy[s] - hy[s - 1]) * ((x - hx[s - 1]) / (hx[s] - hx[s - 1]))
 
 
-@njit(cache=True)
+@jit()
 def _rising_hull(x: FloatArray, y: FloatArray, merge_w: float) -> tuple[FloatArray, FloatArray]:
     """rising_lower_hull's work: the Pareto front of the near points, then the chain."""
     near = _near_hull(x, y)

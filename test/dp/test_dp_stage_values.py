@@ -2,7 +2,10 @@
 
 The reference is the numpy code hev_em.dp.stage_values replaced: every piece a
 doubling window minimum of V + B*j, the rounded-down floor move, the engine-off window,
-np.minimum over them; random value rows with +inf runs, random convex pieces.
+np.minimum over them; random value rows with +inf runs, random convex pieces. The code
+checked is the one the pass runs: hev_em.dp.stage_values.rows_values on the moves as
+hev_em.dp.backward.flat_moves lays them out, with the pass's scratch; and the whole pass
+(hev_em.dp.pass_kernel) stage by stage, on node ranges stated here.
 """
 
 from __future__ import annotations
@@ -16,9 +19,19 @@ from topologies.cases import car_model, paper_model
 
 from hev_em.cycles import load_cycle
 from hev_em.dp import build_stages
-from hev_em.dp.backward import NARROW, Moves, Piece, _stage_values, setup, solve_backward
+from hev_em.dp.backward import (
+    NARROW,
+    Moves,
+    Piece,
+    Setup,
+    flat_moves,
+    scratch,
+    setup,
+    solve_backward,
+)
 from hev_em.dp.engine_dp import EngineLayout, solve_backward_engine
-from hev_em.dp.grid import make_grid
+from hev_em.dp.grid import Grid, make_grid
+from hev_em.dp.stage_values import rows_values
 from hev_em.model.demand import demand_series
 from hev_em.model.engine_state import StartRules
 
@@ -79,10 +92,25 @@ def _moves(rng: np.random.Generator) -> Moves:
     return Moves(tuple(pieces), floor, off)
 
 
+def compiled_rows(vpad: F, s0: int, s1: int, pad: int, lo: int, hi: int, mv: Moves, ramp: F,
+                  ref: int = -1) -> F:  # fmt: skip
+    """rows_values on rows s0..s1-1 of vpad, one stage's moves packed as the pass packs them."""
+    fm = flat_moves([mv])
+    out = np.empty((s1 - s0, hi - lo + 1))
+    rows_values(
+        vpad, s0, s1, pad, lo, hi - lo + 1, fm.pieces, 0, int(fm.p_start[1]), int(fm.floor_m[0]),
+        float(fm.floor_c[0]), bool(fm.has_floor[0]), int(fm.off_a[0]), int(fm.off_b[0]),
+        bool(fm.has_off[0]), ramp, NARROW, out, scratch(fm), ref,
+    )  # fmt: skip
+    return out
+
+
 @pytest.mark.parametrize("seed", range(30))
 def test_stage_values_equal_the_numpy_statement(seed: int) -> None:
+    """Several rows at once, each row alone (the plain pass), and rows that share a stretch
+    of V_{k+1} with a reference row (the engine pass: equal chunks are copied)."""
     rng = np.random.default_rng(seed)
-    pad, n_nodes = 80, int(rng.integers(1, 400))
+    pad, n_nodes = 80, int(rng.integers(1, 1200))
     rows = rng.uniform(0.0, 50.0, (3, n_nodes + 2 * pad))
     rows[rng.random(rows.shape) < 0.1] = math.inf
     rows[:, :pad] = rows[:, pad + n_nodes :] = math.inf
@@ -92,11 +120,15 @@ def test_stage_values_equal_the_numpy_statement(seed: int) -> None:
         mv = Moves((), None, (0, 0))
     lo = int(rng.integers(0, n_nodes))
     hi = int(rng.integers(lo, n_nodes))
-    got = _stage_values(rows, pad, lo, hi, mv, ramp)
+    shared = int(rng.integers(0, rows.shape[1] + 1))
+    rows[2, :shared] = rows[0, :shared]
+    got = compiled_rows(rows, 0, 3, pad, lo, hi, mv, ramp)
+    with_ref = compiled_rows(rows, 0, 3, pad, lo, hi, mv, ramp, ref=0)
     for s in range(rows.shape[0]):
         want = stage_values_ref(rows[s], pad, lo, hi, mv, ramp)
         assert np.array_equal(got[s], want)
-        assert np.array_equal(_stage_values(rows[s].copy(), pad, lo, hi, mv, ramp), want)
+        assert np.array_equal(with_ref[s], want)
+        assert np.array_equal(compiled_rows(rows, s, s + 1, pad, lo, hi, mv, ramp)[0], want)
 
 
 def _engine_stage_ref(vpad: F, pad: int, lo: int, hi: int, mv: Moves, ramp: F, k: int,
@@ -118,6 +150,17 @@ def _engine_stage_ref(vpad: F, pad: int, lo: int, hi: int, mv: Moves, ramp: F, k
         start = forced or lay.may_start(k, c)
         out[lay.c_on + c - 1] = np.minimum(stay, on[0] + start_g) if start else stay
     return out
+
+
+def node_range(su: Setup, grid: Grid, k: int, b_lo: int, b_hi: int) -> tuple[int, int]:
+    """Nodes of step k both reachable from SOE0 and able to reach [b_lo, b_hi] of step k+1,
+    inside the SOE window."""
+    r = su.moves[k].m_range
+    assert r is not None
+    lo = max(su.reach[k][0], b_lo - r[1])
+    hi = min(su.reach[k][1], b_hi - r[0], grid.n_valid(k) - 1)
+    assert lo <= hi, k
+    return lo, hi
 
 
 @pytest.mark.parametrize("starts", [False, True])
@@ -145,8 +188,10 @@ def test_compiled_pass_equals_the_numpy_stages(starts: bool) -> None:
     vpad = np.full((n_s, m + 2 * pad), math.inf)
     b_lo, b_hi = grid.i_ref, su.top - 1
     vpad[:, pad + b_lo : pad + b_hi + 1] = 0.0
+    lo_all, hi_all = su.ranges(grid, b_lo, b_hi)
     for k in range(len(stages) - 1, -1, -1):
-        lo, hi = su.bounds(k, b_lo, b_hi, grid)
+        lo, hi = node_range(su, grid, k, b_lo, b_hi)
+        assert (lo_all[k], hi_all[k]) == (lo, hi), k
         mv = su.moves[k]
         if lay is None:
             vk = stage_values_ref(vpad[0], pad, lo, hi, mv, ramp)[None, :]
