@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from hev_em.bag import BagError, BagReader
+from hev_em.dp import DpInfeasibleError, solve_dp
 from hev_em.messages import fields, topics
 from hev_em.model import identity
 from hev_em.model.demand import DemandSeries
@@ -178,8 +179,6 @@ def compare_bag(
 ) -> tuple[dict[str, Any], str]:
     """The run's fuel, its SOE-corrected fuel, DP on the recorded demand and the gap; with
     out_dir also the recorded run's timeseries.csv, DP's and a Fig.-5 plot of both."""
-    from hev_em.dp import DpInfeasibleError, solve_dp
-
     reader = BagReader(bag)
     if reader.truncated and reader.message_count == 0:
         raise BagError(f"{bag}: truncated before its first complete chunk; nothing to compare")
@@ -241,7 +240,7 @@ def compare_bag(
         "truncated": reader.truncated,
     }
     if out_dir is not None:
-        from hev_em.analysis.plots import plot_run
+        from hev_em.analysis.plots import plot_run  # matplotlib: loaded only for a plot
 
         recorded = run_from_bag(reader, demand, e_s0, model, bag.stem)
         recorded.write(out_dir / "run")

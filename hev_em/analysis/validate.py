@@ -13,6 +13,7 @@ strategy run's mean lambda (g/J) for both it and DP, so the two are corrected al
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import sys
@@ -22,6 +23,16 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from hev_em.cycles import load_cycle
+from hev_em.dp import solve_dp
+from hev_em.model.demand import demand_series
+from hev_em.model.factory import make_topology
+from hev_em.model.params import load_vehicle
+from hev_em.share import config_path
+from hev_em.sim.run import json_safe, write_text_atomic
+from hev_em.sim.simulate import simulate
+from hev_em.strategy.factory import STRATEGIES, make_strategy
 
 #: Drives at least this long are judged (end SOE, window, gap to DP).
 JUDGED_MIN_S = 600.0
@@ -49,8 +60,6 @@ class ValidateError(ValueError):
 
 def default_vehicle_paths() -> list[Path]:
     """The three bundled vehicles of config/, beside the default P-HEV."""
-    from hev_em.share import config_path
-
     return [config_path(name) for name in DEFAULT_VEHICLES]
 
 
@@ -80,14 +89,6 @@ def validate_one(
     drive: str, vehicle: str, dp_soe_res: float, strategy: str = DEFAULT_STRATEGY
 ) -> dict[str, Any]:
     """The row of one drive x vehicle; an error (a bad file, a failed run) goes in the row."""
-    from hev_em.cycles import load_cycle
-    from hev_em.dp import solve_dp
-    from hev_em.model.demand import demand_series
-    from hev_em.model.factory import make_topology
-    from hev_em.model.params import load_vehicle
-    from hev_em.sim.simulate import simulate
-    from hev_em.strategy.factory import make_strategy
-
     row: dict[str, Any] = {
         "drive": drive,
         "vehicle": Path(vehicle).stem,
@@ -281,12 +282,6 @@ def validate_command(
 ) -> tuple[Validation, str]:
     """`hev-em validate`: check the arguments, run with a tqdm bar on stderr, write the
     files to `out` (validate.md, result.json, validate.png); the result and its markdown."""
-    import json
-
-    from hev_em.model.params import load_vehicle
-    from hev_em.sim.run import json_safe, write_text_atomic
-    from hev_em.strategy.factory import STRATEGIES
-
     if jobs is not None and jobs < 1:
         raise ValidateError(f"--jobs {jobs}: must be at least 1")
     if strategy not in STRATEGIES or strategy == "baseline":
@@ -340,6 +335,7 @@ def _bar(total: int) -> Iterator[Callable[[int], None] | None]:
 
 def plot_validation(val: Validation, path: Path) -> Path:
     """End-SOE error and gap to DP per drive, one marker series per vehicle."""
+    # matplotlib (which hev_em.analysis.plots imports) loads only when a plot is drawn
     import matplotlib.pyplot as plt
 
     from hev_em.analysis.plots import save_figure, style

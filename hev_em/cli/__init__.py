@@ -17,6 +17,10 @@ from pathlib import Path
 from typing import Any
 
 from hev_em import __version__
+from hev_em.analysis.compare import CompareError, compare_bag
+from hev_em.analysis.recording import record_run
+from hev_em.analysis.scenarios import SimRow, table3_markdown, table3_rows
+from hev_em.analysis.simulate_report import reported_run
 from hev_em.cli.common import (
     CliError,
     _emit,
@@ -38,14 +42,18 @@ from hev_em.cli.mismatch import (
 )
 from hev_em.cli.studies import add_study_commands
 from hev_em.cli.sweep import add_sweep_command
+from hev_em.cycles import bundled_cycle_names, load_cycle
+from hev_em.dp import DpInfeasibleError, solve_dp
+from hev_em.model.engine import FuelMap
+from hev_em.model.factory import make_topology
+from hev_em.model.paper import paper_vehicle
 from hev_em.nodes import lifecycle
+from hev_em.sim.run import write_text_atomic
 from hev_em.strategy.factory import STRATEGIES
 
 
 # -- subcommands ---------------------------------------------------------------------------------
 def cmd_cycles(args: argparse.Namespace) -> int:
-    from hev_em.cycles import bundled_cycle_names, load_cycle
-
     rows = [load_cycle(n).summary() for n in bundled_cycle_names()]
     text = "\n".join(
         f"{r['name']:8s} {r['duration_s']:7.0f} s {r['distance_m'] / 1e3:7.3f} km "
@@ -57,8 +65,6 @@ def cmd_cycles(args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from hev_em.analysis.simulate_report import reported_run
-
     model, demand = _model_and_demand(args)
     controller = _controller_model(args, model)
     if args.soe0 is not None and not (model.battery.soe_min <= args.soe0 <= model.battery.soe_max):
@@ -82,13 +88,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     )
     summary = run.summary()
     if out is not None:
-        from hev_em.analysis.plots import plot_run
+        from hev_em.analysis.plots import plot_run  # matplotlib: loaded only for a plot
 
         run.write(out)
         plot_run([run], out / "run.png", run.strategy)
     if record is not None:
-        from hev_em.analysis.recording import record_run
-
         record_run(record, run, demand, model)
     _emit(args, summary, _summary_text(summary))
     return 0
@@ -111,10 +115,7 @@ FIG5_LABELS = {"Sim3": "Sim3 (constant λ)", "Sim4": "Sim4 (PI λ)", "Sim2": "DP
 
 
 def cmd_table3(args: argparse.Namespace) -> int:
-    from hev_em.analysis.plots import plot_run
-    from hev_em.analysis.scenarios import SimRow, table3_markdown, table3_rows
-    from hev_em.model.factory import make_topology
-    from hev_em.model.paper import paper_vehicle
+    from hev_em.analysis.plots import plot_run  # matplotlib: loaded only by the commands that plot
 
     model, demand = _model_and_demand(args)
     model = make_topology(paper_vehicle(model.vehicle))  # the paper's free engine starts
@@ -128,8 +129,6 @@ def cmd_table3(args: argparse.Namespace) -> int:
     md = table3_markdown(table)
     out = _out_dir(args)
     if out is not None:
-        from hev_em.sim.run import write_text_atomic
-
         write_text_atomic(out / "table3.md", md)
         write_text_atomic(
             out / "result.json", json.dumps(_finite({"rows": table}), indent=2) + "\n"
@@ -147,8 +146,6 @@ def cmd_table3(args: argparse.Namespace) -> int:
 
 
 def _dp_run(model: Any, demand: Any, resolution: float) -> Any:
-    from hev_em.dp import solve_dp
-
     result = solve_dp(model, demand, resolution, progress=False, relax=True)
     _warn_violations(result.violations, demand.cycle_name)
     return result.to_run()
@@ -162,8 +159,6 @@ def _warn_violations(violations: list[dict[str, Any]], what: str) -> None:
 
 
 def cmd_dp(args: argparse.Namespace) -> int:
-    from hev_em.dp import DpInfeasibleError, solve_dp
-
     model, demand = _model_and_demand(args)
     if not 0.0 < args.resolution < 0.1:
         raise CliError(f"--resolution {args.resolution}: must lie in (0, 0.1)")
@@ -189,8 +184,7 @@ def cmd_dp(args: argparse.Namespace) -> int:
 
 
 def cmd_fuelmap(args: argparse.Namespace) -> int:
-    from hev_em.analysis.plots import plot_fuel_map
-    from hev_em.model.engine import FuelMap
+    from hev_em.analysis.plots import plot_fuel_map  # matplotlib: loaded only for a plot
 
     vehicle = _vehicle(args.vehicle)
     out = _out_dir(args) or Path(".")
@@ -218,8 +212,6 @@ def cmd_fuelmap(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from hev_em.analysis.compare import CompareError, compare_bag
-
     out = _out_dir(args)
     try:
         obj, text = compare_bag(Path(args.bag), vehicle_path=args.vehicle, out_dir=out)
@@ -234,8 +226,6 @@ def cmd_compare(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     if out is not None:
-        from hev_em.sim.run import write_text_atomic
-
         write_text_atomic(out / "result.json", json.dumps(_finite(obj), indent=2) + "\n")
     _emit(args, obj, text)
     return 0

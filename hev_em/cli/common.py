@@ -9,40 +9,32 @@ import math
 from pathlib import Path
 from typing import Any
 
+from hev_em.bag import BagError
+from hev_em.cycles import CycleError, load_cycle
+from hev_em.model.demand import demand_series
+from hev_em.model.factory import make_topology
+from hev_em.model.params import ConfigError, load_vehicle
+from hev_em.share import default_vehicle_path
+from hev_em.sim.run import json_safe
+from hev_em.strategy.modes import ModeSet
+
 
 class CliError(Exception):
     """A user mistake the command reports in one line."""
 
 
 def _user_errors() -> tuple[type[BaseException], ...]:
-    from hev_em.cycles import CycleError
-    from hev_em.model.params import ConfigError
-
     # OSError: an output path that cannot be made (a file where a directory must be, no
     # permission, ...) is the user's to fix too, and deserves one line, not a traceback.
-    errors: list[type[BaseException]] = [CliError, CycleError, ConfigError, OSError]
-    try:
-        from hev_em.bag import BagError
-
-        errors.append(BagError)
-    except ImportError:  # the bag package is optional for offline use
-        pass
-    return tuple(errors)
+    return (CliError, CycleError, ConfigError, BagError, OSError)
 
 
 # -- shared helpers ------------------------------------------------------------------------------
 def _vehicle(path: str | None) -> Any:
-    from hev_em.model.params import load_vehicle
-    from hev_em.share import default_vehicle_path
-
     return load_vehicle(path if path else default_vehicle_path())
 
 
 def _model_and_demand(args: argparse.Namespace) -> tuple[Any, Any]:
-    from hev_em.cycles import load_cycle
-    from hev_em.model.demand import demand_series
-    from hev_em.model.factory import make_topology
-
     vehicle = _vehicle(args.vehicle)
     model = make_topology(vehicle)
     return model, demand_series(vehicle, load_cycle(args.cycle))
@@ -57,8 +49,6 @@ def _emit(args: argparse.Namespace, obj: dict[str, Any], text: str) -> None:
 
 def _finite(obj: Any) -> Any:
     """JSON has no NaN: write null instead (hev_em.sim.run.json_safe)."""
-    from hev_em.sim.run import json_safe
-
     return json_safe(obj)
 
 
@@ -103,8 +93,6 @@ def _fraction(text: str) -> float:
 
 
 def _modes(text: str) -> Any:
-    from hev_em.strategy.modes import ModeSet
-
     try:
         return ModeSet.parse(text)
     except ValueError as exc:

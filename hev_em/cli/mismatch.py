@@ -8,6 +8,8 @@ import math
 from typing import Any
 
 from hev_em.cli.common import CliError, _vehicle
+from hev_em.model.factory import make_topology
+from hev_em.sim.sensor import SoeSensor
 
 
 def _number(text: str) -> float:
@@ -43,8 +45,6 @@ def add_mismatch_options(p: argparse.ArgumentParser) -> None:
 
 def _controller_model(args: argparse.Namespace, car: Any) -> Any:
     """The controller's topology: the car's own, or that of --controller-vehicle."""
-    from hev_em.model.factory import make_topology
-
     if not args.controller_vehicle:
         return car
     vehicle = _vehicle(args.controller_vehicle)
@@ -65,8 +65,6 @@ _OPTIONS = {
 
 
 def _sensor(args: argparse.Namespace) -> Any:
-    from hev_em.sim.sensor import SoeSensor
-
     try:
         return SoeSensor(args.soe_bias, args.soe_noise, args.soe_noise_seed)
     except ValueError as exc:

@@ -4,16 +4,27 @@
 from __future__ import annotations
 
 import argparse
+import json
+import sys
 from typing import Any
 
-from hev_em.cli.common import CliError, _emit, _out_dir, _positive_float, command_parser
+from hev_em.analysis.robustness import DEFAULT_CYCLES, Study, markdown
+from hev_em.analysis.validate import DEFAULT_STRATEGY, ValidateError, validate_command
+from hev_em.cli.common import (
+    CliError,
+    _emit,
+    _finite,
+    _out_dir,
+    _positive_float,
+    _vehicle,
+    command_parser,
+)
+from hev_em.sim.run import write_text_atomic
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
     """Baseline, an online strategy and DP over a corpus (hev_em.analysis.validate); exit 1
     if nothing ran."""
-    from hev_em.analysis.validate import ValidateError, validate_command
-
     try:
         val, md = validate_command(
             args.paths, args.vehicle, _out_dir(args), args.jobs, args.dp_resolution, args.strategy
@@ -25,8 +36,6 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def _add_validate(sub: Any) -> None:
-    from hev_em.analysis.validate import DEFAULT_STRATEGY
-
     text = "baseline, an online strategy and DP over a corpus of drives, per vehicle"
     p = command_parser(
         sub, "validate", cmd_validate, text, "write validate.md, result.json, validate.png"
@@ -45,13 +54,6 @@ def _add_validate(sub: Any) -> None:
 
 def cmd_robustness(args: argparse.Namespace) -> int:
     """The nominal controller on perturbed cars (hev_em.analysis.robustness): the table."""
-    import json
-    import sys
-
-    from hev_em.analysis.robustness import DEFAULT_CYCLES, Study, markdown
-    from hev_em.cli.common import _finite, _vehicle
-    from hev_em.sim.run import write_text_atomic
-
     vehicle = _vehicle(args.vehicle)
     cycles = args.cycle or list(DEFAULT_CYCLES)
     out = _out_dir(args)

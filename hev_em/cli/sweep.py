@@ -11,7 +11,11 @@ import json
 from pathlib import Path
 from typing import Any
 
+from hev_em.analysis.sweep import SweepError, parse_set, sweep_tasks
+from hev_em.analysis.sweep_engines import run_sweep
 from hev_em.cli.common import CliError, _emit, _finite, _out_dir, command_parser
+from hev_em.share import default_vehicle_path
+from hev_em.sim.run import write_text_atomic
 from hev_em.strategy.factory import STRATEGIES
 
 #: Columns of the text table (after the labels), when the run finished.
@@ -19,10 +23,6 @@ TEXT_FIELDS = ("fuel_g", "soe_end", "fuel_corrected_g", "wall_s")
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from hev_em.analysis.sweep import SweepError, parse_set, sweep_tasks
-    from hev_em.analysis.sweep_engines import run_sweep
-    from hev_em.share import default_vehicle_path
-
     if args.workers is not None and args.engine != "local":
         raise CliError("--workers applies to --engine local only")
     if args.address is not None and args.engine != "ray":
@@ -48,8 +48,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 def write_rows(out: Path, rows: list[dict[str, Any]]) -> None:
     """sweep.json (the rows) and sweep.csv (one line a row, nested fields as a.b columns),
     each written whole or not at all."""
-    from hev_em.sim.run import write_text_atomic
-
     write_text_atomic(out / "sweep.json", json.dumps(_finite({"rows": rows}), indent=2) + "\n")
     flat = [_flatten(_finite(r)) for r in rows]
     columns = list(dict.fromkeys(k for r in flat for k in r))

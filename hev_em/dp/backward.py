@@ -125,16 +125,6 @@ def stage_moves(stage: Stage, delta: float, de_j: float) -> Moves:
     return Moves(tuple(pieces), floor_move, off_window)
 
 
-def window_min(x: FloatArray, w: int) -> FloatArray:
-    """out[r] = min(x[r : r + w]) for r = 0 .. len(x) - w, by doubling: O(n log w)."""
-    from hev_em.dp.stage_values import window_min_into  # compiled: load numba on first use
-
-    xs = np.ascontiguousarray(x, dtype=np.float64)
-    out = np.empty(xs.size - w + 1)
-    window_min_into(xs, w, out, np.empty(xs.size), np.empty(xs.size))
-    return out
-
-
 @dataclass
 class Backward:
     """The value function of every stage boundary, as stored for the forward pass.

@@ -48,21 +48,6 @@ def _doubling(a: FloatArray, size: int, w: int) -> int:
 
 
 @jit()
-def window_min_into(x: FloatArray, w: int, out: FloatArray, a: FloatArray, b: FloatArray) -> None:
-    """out[r] = min(x[r : r + w]) for r = 0 .. len(out) - 1, by doubling (as
-    hev_em.dp.backward.window_min); a is scratch of at least len(out) + w - 1 (b: unused,
-    kept for the callers' signature)."""
-    n = out.size
-    size = n + w - 1
-    a[:size] = x[:size]
-    span = _doubling(a, size, w)
-    d = w - span
-    for r in range(n):
-        lo, up = a[r], a[r + d]
-        out[r] = lo if lo < up else up
-
-
-@jit()
 def _shifts(
     v: FloatArray, b0: int, r0: int, c: int, sm: npt.NDArray[np.int64], sc: FloatArray,
     best: FloatArray,

@@ -180,6 +180,15 @@ def random_problem(seed: int) -> Problem:
     return Problem(stages, grid, i0, at_least)
 
 
+def end_window(grid: Grid, n_steps: int, at_least: bool) -> Callable[[int], bool]:
+    """Is node j of the last boundary inside the end constraint: SOE_ref's node, or (at_least)
+    any node from it up to the top of the SOE window."""
+    if at_least:
+        top = grid.n_valid(n_steps)
+        return lambda j: grid.i_ref <= j < top
+    return lambda j: j == grid.i_ref
+
+
 SEEDS = range(200)
 
 
@@ -187,10 +196,7 @@ SEEDS = range(200)
 def test_random_problems_equal_enumeration(seed: int) -> None:
     pb = random_problem(seed)
     grid, n_steps = pb.grid, len(pb.stages)
-    if pb.at_least:
-        ok: Callable[[int], bool] = lambda j: grid.i_ref <= j < grid.n_valid(n_steps)  # noqa: E731
-    else:
-        ok = lambda j: j == grid.i_ref  # noqa: E731
+    ok = end_window(grid, n_steps, pb.at_least)
     best = enumerate_optimum(grid, n_steps, pb.i0, ok, stage_options(grid, pb.stages))
     if not math.isfinite(best):
         with pytest.raises(DpInfeasibleError):
@@ -218,10 +224,7 @@ def test_random_problems_with_starts_equal_enumeration(seed: int) -> None:
     pb = random_problem(seed)
     rules = random_rules(seed)
     grid, n_steps = pb.grid, len(pb.stages)
-    if pb.at_least:
-        ok: Callable[[int], bool] = lambda j: grid.i_ref <= j < grid.n_valid(n_steps)  # noqa: E731
-    else:
-        ok = lambda j: j == grid.i_ref  # noqa: E731
+    ok = end_window(grid, n_steps, pb.at_least)
     dts = [st.dt_s for st in pb.stages]
     opts = stage_options(grid, pb.stages)
     best = enumerate_optimum(grid, n_steps, pb.i0, ok, opts, rules, dts)
@@ -334,11 +337,7 @@ def test_real_model_equals_enumeration(
 
     e0 = res.run.e_s0_j
     i0 = round(grid.position(0, e0))
-    top = grid.n_valid(n_steps)
-    if terminal == "equal":
-        ok: Callable[[int], bool] = lambda j: j == grid.i_ref  # noqa: E731
-    else:
-        ok = lambda j: grid.i_ref <= j < top  # noqa: E731
+    ok = end_window(grid, n_steps, terminal != "equal")
     rules = StartRules.of(vehicle.engine) if starts else None
     best = enumerate_optimum(grid, n_steps, i0, ok, options, rules, list(demand.dt_s))
     assert math.isfinite(best)

@@ -15,23 +15,14 @@ import math
 import numpy as np
 import numpy.typing as npt
 import pytest
+from dp.compiled_stage import compiled_rows
 from topologies.cases import car_model, paper_model
 
 from hev_em.cycles import load_cycle
 from hev_em.dp import build_stages
-from hev_em.dp.backward import (
-    NARROW,
-    Moves,
-    Piece,
-    Setup,
-    flat_moves,
-    scratch,
-    setup,
-    solve_backward,
-)
+from hev_em.dp.backward import NARROW, Moves, Piece, Setup, setup, solve_backward
 from hev_em.dp.engine_dp import EngineLayout, solve_backward_engine
 from hev_em.dp.grid import Grid, make_grid
-from hev_em.dp.stage_values import rows_values
 from hev_em.model.demand import demand_series
 from hev_em.model.engine_state import StartRules
 
@@ -90,19 +81,6 @@ def _moves(rng: np.random.Generator) -> Moves:
     if rng.random() < 0.15:
         pieces = []
     return Moves(tuple(pieces), floor, off)
-
-
-def compiled_rows(vpad: F, s0: int, s1: int, pad: int, lo: int, hi: int, mv: Moves, ramp: F,
-                  ref: int = -1) -> F:  # fmt: skip
-    """rows_values on rows s0..s1-1 of vpad, one stage's moves packed as the pass packs them."""
-    fm = flat_moves([mv])
-    out = np.empty((s1 - s0, hi - lo + 1))
-    rows_values(
-        vpad, s0, s1, pad, lo, hi - lo + 1, fm.pieces, 0, int(fm.p_start[1]), int(fm.floor_m[0]),
-        float(fm.floor_c[0]), bool(fm.has_floor[0]), int(fm.off_a[0]), int(fm.off_b[0]),
-        bool(fm.has_off[0]), ramp, NARROW, out, scratch(fm), ref,
-    )  # fmt: skip
-    return out
 
 
 @pytest.mark.parametrize("seed", range(30))

@@ -6,17 +6,27 @@ import math
 
 import numpy as np
 import pytest
+from dp.compiled_stage import compiled_rows
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import hev_em
 from hev_em.cycles import Cycle, load_cycle
 from hev_em.dp import DpInfeasibleError, Stage, build_stages, solve_dp
-from hev_em.dp.backward import solve_backward, stage_moves, window_min
+from hev_em.dp.backward import Moves, solve_backward, stage_moves
 from hev_em.dp.grid import make_grid
 from hev_em.model.demand import demand_series
 from hev_em.model.parallel_hybrid import ParallelHybrid
 from hev_em.strategy.ecms import EcmsLaw
+
+
+def window_min(x: np.ndarray, w: int) -> np.ndarray:
+    """min(x[r : r + w]) for every r, by the pass's stage code: an engine-off window of w
+    moves (van Herk-Gil-Werman from 8 moves, doubling below, a shifted copy for one)."""
+    vpad = np.full((1, x.size + 2 * w), math.inf)
+    vpad[0, w : w + x.size] = x
+    ramp = np.arange(vpad.shape[1], dtype=np.float64)
+    return compiled_rows(vpad, 0, 1, w, 0, x.size - w, Moves((), None, (0, w - 1)), ramp)[0]
 
 
 @given(
