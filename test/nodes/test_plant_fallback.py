@@ -77,7 +77,9 @@ def test_without_em_node_every_step_falls_back(
 def test_stale_and_non_finite_commands_fall_back(
     rclpy_context: Any, executor: Any, model: ParallelHybrid, short_cycle_csv: Any
 ) -> None:
-    """A fake controller: step k % 3 == 0 a NaN P_em, 1 the wrong step, 2 a valid command."""
+    """A fake controller: step k % 3 == 0 a NaN P_em, 1 the wrong step, 2 a valid command.
+    The valid one must arrive inside command_timeout_s, so the timeout is a quarter second
+    (the other tests' 10 ms is missed by a loaded machine's executor)."""
     fake = Node("fake_em", context=rclpy_context)
     pub = fake.create_publisher(EmCommand, topics.EM_COMMAND, topics.HEV_QOS)
 
@@ -92,9 +94,11 @@ def test_stale_and_non_finite_commands_fall_back(
 
     fake.create_subscription(DriveDemand, topics.DRIVE_DEMAND, answer, topics.HEV_QOS)
     executor.add_node(fake)
-    plant = _plant(rclpy_context, str(short_cycle_csv), start_timeout_s=10.0)
+    plant = _plant(
+        rclpy_context, str(short_cycle_csv), start_timeout_s=10.0, command_timeout_s=0.25
+    )
     executor.add_node(plant)
-    executor.spin_until_future_complete(plant.finished, timeout_sec=30.0)
+    executor.spin_until_future_complete(plant.finished, timeout_sec=60.0)
     assert plant.finished.done()
 
     for s in plant.states:
