@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hev_em.dp.backward import Backward
-from hev_em.dp.grid import floor_snapped
+from hev_em.dp.grid import SNAP_TOL
 from hev_em.dp.stages import Stage
 from hev_em.model.demand import Demand
 from hev_em.model.engine_state import EngineState
@@ -34,6 +34,8 @@ TIE_REL = 1e-12
 
 #: A decision as _pick folds it: (value, |P_s| tie key, engine on, P_s, node).
 Best = tuple[float, float, bool, float, int]
+#: The engine-off branch's stage fuel: none (branch_best reads no breakpoints).
+_NO_FUEL = np.empty(0)
 #: Why a forward step has no decision: the true state left what the backward pass solved.
 _LEFT = "(the true state left the region the backward pass solved)"
 
@@ -66,26 +68,26 @@ class DpPolicy:
     def reset(self) -> None:
         """Stateless: the step index comes with the demand."""
 
-    def _landing_nodes(self, k1: int, e_lo_j: float, e_hi_j: float) -> tuple[int, int]:
+    def _grid_at(self, k1: int) -> tuple[float, float, int, int, float, float]:
+        """Boundary k1 of the grid as forward_kernel.landings reads it."""
         g = self.bw.grid
-        a = max(0, floor_snapped(g.position(k1, e_lo_j)))
-        b = min(g.n_valid(k1) - 1, floor_snapped(g.position(k1, e_hi_j)))
-        return a, b
+        return g.e_ref_j, g.de_j, g.n_lo, g.n_nodes, g.e_max_j, float(g.offset[k1])
 
     def _landings(
         self, k: int, e_s_j: float, dt: float, interval: tuple[float, float]
     ) -> tuple[int, int, FloatArray] | None:
-        """Nodes a..b of stage k+1 reachable with P_s in `interval`, and the P_s landing on each."""
+        """Nodes a..b of stage k+1 reachable with P_s in `interval`, and the P_s landing on each
+        (one compiled call: forward_kernel.landings, the grid's own arithmetic)."""
+        from hev_em.dp.forward_kernel import landings  # compiled: load numba on first use
+
         lo, hi = interval
-        a, b = self._landing_nodes(k + 1, e_s_j + lo * dt, e_s_j + hi * dt)
-        if a > b:
-            return None
-        j = np.arange(a, b + 1)
-        p = np.minimum(np.maximum((self.bw.grid.energy_j(k + 1, j) - e_s_j) / dt, lo), hi)
-        return a, b, p
+        a, b, p = landings(self._grid_at(k + 1), e_s_j, dt, lo, hi, SNAP_TOL)
+        return None if a > b else (a, b, p)
 
     def step(self, d: Demand, e_s_j: float, engine: EngineState | None = None) -> Command:
         """Best decision at the true E_s: exact stage fuel + V_{k+1} (rounded-down landing)."""
+        from hev_em.dp.forward_kernel import branch_best  # compiled: load numba on first use
+
         k = d.step
         st = self.stages[k]
         if st.forced:
@@ -96,13 +98,15 @@ class DpPolicy:
         best: Best | None = None
         interval = self.law.engine_on_interval_w(d, e_s_j) if st.on_p_s_w is not None else None
         if interval is not None and (cand := self._landings(k, e_s_j, dt, interval)) is not None:
-            a, b, p = cand
-            val = st.on_fuel_at(p) * dt + (rows[a : b + 1].astype(np.float64) + base)
-            best = _pick(val, p, True, a, best)
+            a, _, p = cand
+            assert st.on_fuel_gps is not None
+            i, vmin = branch_best(p, st.on_p_s_w, st.on_fuel_gps, dt, rows, a, base, TIE_REL)
+            best = _fold(vmin, p, i, True, a, best)
         off = self._engine_off_interval(d, e_s_j) if st.off_p_s_w is not None else None
         if off is not None and (cand := self._landings(k, e_s_j, dt, off)) is not None:
-            a, b, p = cand
-            best = _pick(rows[a : b + 1].astype(np.float64) + base, p, False, a, best)
+            a, _, p = cand
+            i, vmin = branch_best(p, _NO_FUEL, _NO_FUEL, dt, rows, a, base, TIE_REL)
+            best = _fold(vmin, p, i, False, a, best)
         chosen = self._chosen(k, e_s_j, best, _LEFT)
         if chosen is None:
             return self._served_as_plant(d, e_s_j)
@@ -161,16 +165,24 @@ def _pick(
     first_node: int,
     best: Best | None,
 ) -> Best | None:
-    """Fold one branch into the running best; ties go to the smaller |P_s|, then engine on."""
-    i = int(np.argmin(val))
-    vmin = float(val[i])
-    if not math.isfinite(vmin):
+    """Fold one branch into the running best; ties go to the smaller |P_s|, then engine on.
+    Within the branch: the least value, and among those within TIE_REL of it the smallest
+    |P_s| (forward_kernel.best_index, one compiled call); across branches: _fold."""
+    from hev_em.dp.forward_kernel import best_index  # compiled: load numba on first use
+
+    i = best_index(val, p, TIE_REL)
+    return best if i < 0 else _fold(float(val[i]), p, i, engine_on, first_node, best)
+
+
+def _fold(
+    vmin: float, p: np.ndarray, i: int, engine_on: bool, first_node: int, best: Best | None
+) -> Best | None:
+    """The running best after a branch whose choice is node first_node + i at value vmin
+    (i < 0: the branch has none): a lower value by more than TIE_REL wins, an equal one
+    (within TIE_REL) only with a smaller |P_s|, so on an exact tie the first branch (engine
+    on) stays."""
+    if i < 0:
         return best
-    tol = TIE_REL * max(1.0, abs(vmin))
-    ties = np.flatnonzero(val <= vmin + tol)
-    if ties.size > 1:
-        i = int(ties[np.argmin(np.abs(p[ties]))])
-        vmin = float(val[i])
     cand = (vmin, abs(float(p[i])), engine_on, float(p[i]), first_node + i)
     if best is None or cand[0] < best[0] - TIE_REL * max(1.0, abs(cand[0])):
         return cand
