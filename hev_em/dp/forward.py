@@ -86,7 +86,7 @@ class DpPolicy:
 
     def step(self, d: Demand, e_s_j: float, engine: EngineState | None = None) -> Command:
         """Best decision at the true E_s: exact stage fuel + V_{k+1} (rounded-down landing)."""
-        from hev_em.dp.forward_kernel import branch_best  # compiled: load numba on first use
+        from hev_em.dp.forward_kernel import branch_best, interp_one  # compiled: numba on first use
 
         k = d.step
         st = self.stages[k]
@@ -111,7 +111,7 @@ class DpPolicy:
         if chosen is None:
             return self._served_as_plant(d, e_s_j)
         engine_on, p_s, node = chosen
-        fuel = float(st.on_fuel_at(np.array([p_s]))[0]) if engine_on else 0.0
+        fuel = interp_one(p_s, st.on_p_s_w, st.on_fuel_gps) if engine_on else 0.0  # np.interp
         act = self.model.actuators(d, engine_on, p_s)  # MO driving: the MG's own point
         lam = _costate_gpj(rows, node, g.de_j)
         mode = classify(engine_on, d.p_d_w, p_s, fuel)

@@ -33,6 +33,15 @@ CONVEX_TOL = 1e-9
 MERGE_W = 1e-6
 
 
+#: Why engine-on breakpoints are refused, by stage_kernel.check_on_breakpoints' code.
+_ON_FAILURES = {
+    1: "on_p_s_w must increase strictly",
+    2: "engine-on breakpoints must be finite",
+    3: "engine-on fuel must not decrease with P_s",
+    4: "engine-on fuel must be convex in P_s",
+}
+
+
 @dataclass(frozen=True)
 class Stage:
     """One step of the DP: the S = 1 fuel as breakpoints, the S = 0 P_s interval."""
@@ -48,25 +57,21 @@ class Stage:
     forced: bool = False
 
     def __post_init__(self) -> None:
+        from hev_em.dp.stage_kernel import OK, check_on_breakpoints  # compiled: numba on first use
+
         if (self.on_p_s_w is None) != (self.on_fuel_gps is None):
             raise ValueError("on_p_s_w and on_fuel_gps must both be given or both be None")
         if self.on_p_s_w is not None and self.on_fuel_gps is not None:
             p, f = self.on_p_s_w, self.on_fuel_gps
             if p.ndim != 1 or p.shape != f.shape or p.size == 0:
                 raise ValueError("on_p_s_w and on_fuel_gps must be 1-D and of equal length")
-            if np.any(np.diff(p) <= 0.0):
-                raise ValueError("on_p_s_w must increase strictly")
-            if not (np.all(np.isfinite(p)) and np.all(np.isfinite(f))):
-                raise ValueError("engine-on breakpoints must be finite")
-            if p.size > 1:
-                slope = np.diff(f) / np.diff(p)
-                scale = CONVEX_TOL * max(1.0, float(np.max(np.abs(slope))))
-                # Nondecreasing: the DP's rounded-down landings cost the fuel at the cell's
-                # lowest P_s. Convex: the law's candidates are then all the kinks.
-                if np.any(slope < -scale):
-                    raise ValueError("engine-on fuel must not decrease with P_s")
-                if np.any(np.diff(slope) < -scale):
-                    raise ValueError("engine-on fuel must be convex in P_s")
+            # Nondecreasing: the DP's rounded-down landings cost the fuel at the cell's
+            # lowest P_s. Convex: the law's candidates are then all the kinks.
+            failed = check_on_breakpoints(
+                np.asarray(p, dtype=np.float64), np.asarray(f, dtype=np.float64), CONVEX_TOL
+            )
+            if failed != OK:
+                raise ValueError(_ON_FAILURES[failed])
         if self.off_p_s_w is not None:
             lo, hi = self.off_p_s_w
             if not (np.isfinite(lo) and np.isfinite(hi)) or lo > hi:
@@ -134,7 +139,8 @@ def stage_of(
             if len(pts) > 1 and pts[-1] != hi:  # hi merged into a kink: keep the bound
                 pts[-1] = hi
         on_p = np.array(pts, dtype=np.float64)
-        on_f = np.array([law.engine_on_cost(d, p, 0.0)[1] for p in pts], dtype=np.float64)
+        fuel_gps = model.engine_on_context(d).fuel_gps  # law.engine_on_cost's fuel, one tick
+        on_f = np.array([fuel_gps(p) for p in pts], dtype=np.float64)
     off = law.engine_off_interval_w(d, e_mid)  # (54)-(58), mode exclusion included
     if serve_beyond and on_p is None and off is None:
         return forced_stage(model, d, e_mid)

@@ -1,16 +1,19 @@
-"""The forward pass's compiled step pieces give the numpy code's bits (hev_em.dp.forward_kernel)."""
+"""The DP's compiled step pieces give the numpy code's bits (forward_kernel, stage_kernel)."""
 
 from __future__ import annotations
 
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hev_em.dp.forward import TIE_REL, _pick
 from hev_em.dp.forward_kernel import best_index, branch_best, interp, landings
 from hev_em.dp.grid import SNAP_TOL, Grid, floor_snapped
+from hev_em.dp.stage_kernel import check_on_breakpoints
+from hev_em.dp.stages import CONVEX_TOL, Stage
 
 FINITE = st.floats(-1e4, 1e4, allow_nan=False)
 
@@ -117,3 +120,45 @@ def test_branch_best_is_the_numpy_branch(values: list[float], ps: list[float], o
     assert i == want
     if want >= 0:
         assert _bits(np.array([vmin])) == _bits(val[want : want + 1])
+
+
+def _check_numpy(p: np.ndarray, f: np.ndarray) -> int:
+    """Stage's engine-on checks as numpy states them: the code of the first that fails."""
+    if np.any(np.diff(p) <= 0.0):
+        return 1
+    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(f))):
+        return 2
+    if p.size > 1:
+        slope = np.diff(f) / np.diff(p)
+        scale = CONVEX_TOL * max(1.0, float(np.max(np.abs(slope))))
+        if np.any(slope < -scale):
+            return 3
+        if np.any(np.diff(slope) < -scale):
+            return 4
+    return 0
+
+
+@given(
+    st.lists(st.one_of(FINITE, st.just(math.inf)), min_size=1, max_size=7),
+    st.lists(st.one_of(st.floats(0.0, 5.0), st.just(math.nan)), min_size=7, max_size=7),
+    st.booleans(),
+)
+@settings(max_examples=600, deadline=None)
+def test_stage_check_is_the_numpy_check(xs: list[float], fs: list[float], srt: bool) -> None:
+    p = np.sort(np.array(xs)) if srt else np.array(xs)
+    f = np.sort(np.array(fs[: p.size])) if srt else np.array(fs[: p.size])
+    with np.errstate(invalid="ignore"):  # inf - inf in np.diff: the NaN the checks meet
+        want = _check_numpy(p, f)
+    assert check_on_breakpoints(p, f, CONVEX_TOL) == want
+
+
+def test_stage_refuses_what_it_refused() -> None:
+    p = np.array([0.0, 1.0, 2.0])
+    for f, why in ((np.array([0.0, 2.0, 1.0]), "decrease"), (np.array([0.0, 2.0, 2.5]), "convex")):
+        with pytest.raises(ValueError, match=why):
+            Stage(1.0, p, f, None)
+    with pytest.raises(ValueError, match="increase strictly"):
+        Stage(1.0, np.array([0.0, 0.0]), np.array([1.0, 1.0]), None)
+    with pytest.raises(ValueError, match="finite"):
+        Stage(1.0, p, np.array([0.0, math.nan, 1.0]), None)
+    assert Stage(1.0, p, np.array([0.0, 1.0, 3.0]), None).on_p_s_w is p
