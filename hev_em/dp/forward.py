@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -38,6 +39,21 @@ Best = tuple[float, float, bool, float, int]
 _NO_FUEL = np.empty(0)
 #: Why a forward step has no decision: the true state left what the backward pass solved.
 _LEFT = "(the true state left the region the backward pass solved)"
+
+
+class _Compiled:
+    """hev_em.dp.forward_kernel's functions, imported at the first use (numba loads then,
+    not with hev_em.dp) and then plain attributes: no import statement per step."""
+
+    def __getattr__(self, name: str) -> Any:
+        from hev_em.dp import forward_kernel  # compiled: load numba on first use
+
+        fn = getattr(forward_kernel, name)
+        setattr(self, name, fn)
+        return fn
+
+
+_fk = _Compiled()
 
 
 class DpPolicy:
@@ -78,16 +94,12 @@ class DpPolicy:
     ) -> tuple[int, int, FloatArray] | None:
         """Nodes a..b of stage k+1 reachable with P_s in `interval`, and the P_s landing on each
         (one compiled call: forward_kernel.landings, the grid's own arithmetic)."""
-        from hev_em.dp.forward_kernel import landings  # compiled: load numba on first use
-
         lo, hi = interval
-        a, b, p = landings(self._grid_at(k + 1), e_s_j, dt, lo, hi, SNAP_TOL)
+        a, b, p = _fk.landings(self._grid_at(k + 1), e_s_j, dt, lo, hi, SNAP_TOL)
         return None if a > b else (a, b, p)
 
     def step(self, d: Demand, e_s_j: float, engine: EngineState | None = None) -> Command:
         """Best decision at the true E_s: exact stage fuel + V_{k+1} (rounded-down landing)."""
-        from hev_em.dp.forward_kernel import branch_best, interp_one  # compiled: numba on first use
-
         k = d.step
         st = self.stages[k]
         if st.forced:
@@ -100,18 +112,18 @@ class DpPolicy:
         if interval is not None and (cand := self._landings(k, e_s_j, dt, interval)) is not None:
             a, _, p = cand
             assert st.on_fuel_gps is not None
-            i, vmin = branch_best(p, st.on_p_s_w, st.on_fuel_gps, dt, rows, a, base, TIE_REL)
+            i, vmin = _fk.branch_best(p, st.on_p_s_w, st.on_fuel_gps, dt, rows, a, base, TIE_REL)
             best = _fold(vmin, p, i, True, a, best)
         off = self._engine_off_interval(d, e_s_j) if st.off_p_s_w is not None else None
         if off is not None and (cand := self._landings(k, e_s_j, dt, off)) is not None:
             a, _, p = cand
-            i, vmin = branch_best(p, _NO_FUEL, _NO_FUEL, dt, rows, a, base, TIE_REL)
+            i, vmin = _fk.branch_best(p, _NO_FUEL, _NO_FUEL, dt, rows, a, base, TIE_REL)
             best = _fold(vmin, p, i, False, a, best)
         chosen = self._chosen(k, e_s_j, best, _LEFT)
         if chosen is None:
             return self._served_as_plant(d, e_s_j)
         engine_on, p_s, node = chosen
-        fuel = interp_one(p_s, st.on_p_s_w, st.on_fuel_gps) if engine_on else 0.0  # np.interp
+        fuel = _fk.interp_one(p_s, st.on_p_s_w, st.on_fuel_gps) if engine_on else 0.0  # np.interp
         act = self.model.actuators(d, engine_on, p_s)  # MO driving: the MG's own point
         lam = _costate_gpj(rows, node, g.de_j)
         mode = classify(engine_on, d.p_d_w, p_s, fuel)
@@ -168,9 +180,7 @@ def _pick(
     """Fold one branch into the running best; ties go to the smaller |P_s|, then engine on.
     Within the branch: the least value, and among those within TIE_REL of it the smallest
     |P_s| (forward_kernel.best_index, one compiled call); across branches: _fold."""
-    from hev_em.dp.forward_kernel import best_index  # compiled: load numba on first use
-
-    i = best_index(val, p, TIE_REL)
+    i = _fk.best_index(val, p, TIE_REL)
     return best if i < 0 else _fold(float(val[i]), p, i, engine_on, first_node, best)
 
 

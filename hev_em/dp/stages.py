@@ -12,8 +12,9 @@ is one point when propelling (MO, eq. (56)-(57)) or an interval when braking
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, fields
+from functools import cache
 from operator import attrgetter
 
 import numpy as np
@@ -33,7 +34,15 @@ CONVEX_TOL = 1e-9
 MERGE_W = 1e-6
 
 
-#: Why engine-on breakpoints are refused, by stage_kernel.check_on_breakpoints' code.
+@cache
+def _checker() -> Callable[[FloatArray, FloatArray, float], int]:
+    """stage_kernel.check_on_breakpoints, imported once at the first stage (numba loads then)."""
+    from hev_em.dp.stage_kernel import check_on_breakpoints  # compiled: numba on first use
+
+    return check_on_breakpoints
+
+
+#: Why engine-on breakpoints are refused, by stage_kernel.check_on_breakpoints' code (0: ok).
 _ON_FAILURES = {
     1: "on_p_s_w must increase strictly",
     2: "engine-on breakpoints must be finite",
@@ -57,8 +66,6 @@ class Stage:
     forced: bool = False
 
     def __post_init__(self) -> None:
-        from hev_em.dp.stage_kernel import OK, check_on_breakpoints  # compiled: numba on first use
-
         if (self.on_p_s_w is None) != (self.on_fuel_gps is None):
             raise ValueError("on_p_s_w and on_fuel_gps must both be given or both be None")
         if self.on_p_s_w is not None and self.on_fuel_gps is not None:
@@ -67,10 +74,10 @@ class Stage:
                 raise ValueError("on_p_s_w and on_fuel_gps must be 1-D and of equal length")
             # Nondecreasing: the DP's rounded-down landings cost the fuel at the cell's
             # lowest P_s. Convex: the law's candidates are then all the kinks.
-            failed = check_on_breakpoints(
+            failed = _checker()(
                 np.asarray(p, dtype=np.float64), np.asarray(f, dtype=np.float64), CONVEX_TOL
             )
-            if failed != OK:
+            if failed:
                 raise ValueError(_ON_FAILURES[failed])
         if self.off_p_s_w is not None:
             lo, hi = self.off_p_s_w
