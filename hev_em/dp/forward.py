@@ -37,6 +37,8 @@ TIE_REL = 1e-12
 Best = tuple[float, float, bool, float, int]
 #: The engine-off branch's stage fuel: none (branch_best reads no breakpoints).
 _NO_FUEL = np.empty(0)
+#: No start fuel added to a branch (free starts: the stage fuel plus V_{k+1}, nothing else).
+_NO_START = math.nan
 #: Why a forward step has no decision: the true state left what the backward pass solved.
 _LEFT = "(the true state left the region the backward pass solved)"
 
@@ -112,12 +114,14 @@ class DpPolicy:
         if interval is not None and (cand := self._landings(k, e_s_j, dt, interval)) is not None:
             a, _, p = cand
             assert st.on_fuel_gps is not None
-            i, vmin = _fk.branch_best(p, st.on_p_s_w, st.on_fuel_gps, dt, rows, a, base, TIE_REL)
+            i, vmin = _fk.branch_best(
+                p, st.on_p_s_w, st.on_fuel_gps, dt, _NO_START, rows, a, base, TIE_REL
+            )
             best = _fold(vmin, p, i, True, a, best)
         off = self._engine_off_interval(d, e_s_j) if st.off_p_s_w is not None else None
         if off is not None and (cand := self._landings(k, e_s_j, dt, off)) is not None:
             a, _, p = cand
-            i, vmin = _fk.branch_best(p, _NO_FUEL, _NO_FUEL, dt, rows, a, base, TIE_REL)
+            i, vmin = _fk.branch_best(p, _NO_FUEL, _NO_FUEL, dt, _NO_START, rows, a, base, TIE_REL)
             best = _fold(vmin, p, i, False, a, best)
         chosen = self._chosen(k, e_s_j, best, _LEFT)
         if chosen is None:

@@ -121,17 +121,25 @@ def branch_best(
     xp: FloatArray,
     fp: FloatArray,
     dt_s: float,
+    start_g: float,
     row: npt.NDArray[np.floating],
     a: int,
     base_g: float,
     tie_rel: float,
 ) -> tuple[int, float]:
-    """One branch of DpPolicy.step: the value of landing j = a + i with P_s = p[i],
-    stage fuel np.interp(p, xp, fp) * dt (none when xp is empty: the engine off) plus
+    """One branch of a forward step: the value of landing j = a + i with P_s = p[i], stage
+    fuel np.interp(p, xp, fp) * dt (plus start_g when it is not nan: a start's fuel, added
+    as the engine-state step adds it; none when xp is empty: the engine off) plus
     float64(row[j]) + base, and its best_index (i, value); (-1, nan) when none is finite."""
     val = np.empty(p.size)
     for i in range(p.size):
         v_next = np.float64(row[a + i]) + base_g
-        val[i] = interp_one(p[i], xp, fp) * dt_s + v_next if xp.size else v_next
+        if xp.size:
+            fuel = interp_one(p[i], xp, fp) * dt_s
+            if not math.isnan(start_g):
+                fuel = fuel + start_g
+            val[i] = fuel + v_next
+        else:
+            val[i] = v_next
     i = best_index(val, p, tie_rel)
     return (i, val[i]) if i >= 0 else (-1, math.nan)

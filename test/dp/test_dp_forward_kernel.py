@@ -105,18 +105,33 @@ def test_best_index_without_a_finite_value() -> None:
     assert _pick(np.full(3, math.inf), p, True, 0, None) is None
 
 
-@given(VALUES, st.lists(st.floats(-5e3, 5e3, allow_nan=False), min_size=30), st.booleans())
+@given(
+    VALUES,
+    st.lists(st.floats(-5e3, 5e3, allow_nan=False), min_size=30),
+    st.booleans(),
+    st.sampled_from([math.nan, 0.0, 0.35]),
+)
 @settings(max_examples=300, deadline=None)
-def test_branch_best_is_the_numpy_branch(values: list[float], ps: list[float], on: bool) -> None:
+def test_branch_best_is_the_numpy_branch(
+    values: list[float], ps: list[float], on: bool, start_g: float
+) -> None:
+    """The free-start step's branch (start_g nan) and the engine-state step's (its start
+    fuel added: fuel * dt + start_g + V_next), each against its numpy statement."""
     row = np.array([9.0] + values, dtype=np.float32)  # float32 rows, as stored beyond 32 MB
     p = np.sort(np.array(ps[: len(values)]))
     xp, fp = np.array([-6e3, -1e3, 2e3, 6e3]), np.array([0.1, 0.4, 1.3, 3.3])
     base, dt = 123.25, 1.0
     v_next = row[1:].astype(np.float64) + base
-    val = np.interp(p, xp, fp) * dt + v_next if on else v_next
+    if not on:
+        val = v_next
+    elif math.isnan(start_g):
+        val = np.interp(p, xp, fp) * dt + v_next
+    else:
+        val = np.interp(p, xp, fp) * dt + start_g + v_next
     want = _best_numpy(val, p)
-    i, vmin = branch_best(p, xp if on else np.empty(0), fp if on else np.empty(0), dt, row, 1,
-                          base, TIE_REL)  # fmt: skip
+    no = np.empty(0)
+    i, vmin = branch_best(p, xp if on else no, fp if on else no, dt, start_g, row, 1, base,
+                          TIE_REL)  # fmt: skip
     assert i == want
     if want >= 0:
         assert _bits(np.array([vmin])) == _bits(val[want : want + 1])
