@@ -38,7 +38,16 @@ from hev_em.dp.backward import (
     solve_backward,
 )
 from hev_em.dp.checkpoint import ROWS_BUDGET_BYTES, CheckpointedRows, segment_rows
-from hev_em.dp.forward import _LEFT, DpPolicy, _costate_gpj, _pick
+from hev_em.dp.forward import (
+    _LEFT,
+    _NO_FUEL,
+    _NO_START,
+    TIE_REL,
+    DpPolicy,
+    _costate_gpj,
+    _fk,
+    _fold,
+)
 from hev_em.dp.grid import Grid
 from hev_em.dp.stages import Stage
 from hev_em.model.demand import Demand
@@ -272,18 +281,24 @@ class EngineDpPolicy(DpPolicy):
             self.law.engine_on_interval_w(d, e_s_j) if on_ok and st.on_p_s_w is not None else None
         )
         if interval is not None and (cand := self._landings(k, e_s_j, dt, interval)) is not None:
-            a, b, p = cand
-            v_next = rows_k1[on_to, a : b + 1].astype(np.float64) + base
-            best = _pick(st.on_fuel_at(p) * dt + start_g + v_next, p, True, a, best)
+            a, _, p = cand
+            assert st.on_fuel_gps is not None
+            i, vmin = _fk.branch_best(
+                p, st.on_p_s_w, st.on_fuel_gps, dt, start_g, rows_k1[on_to], a, base, TIE_REL
+            )  # stage fuel * dt + start fuel + V_{k+1}, in that order
+            best = _fold(vmin, p, i, True, a, best)
         off = self._engine_off_interval(d, e_s_j) if off_ok and st.off_p_s_w is not None else None
         if off is not None and (cand := self._landings(k, e_s_j, dt, off)) is not None:
-            a, b, p = cand
-            best = _pick(rows_k1[off_to, a : b + 1].astype(np.float64) + base, p, False, a, best)
+            a, _, p = cand
+            i, vmin = _fk.branch_best(
+                p, _NO_FUEL, _NO_FUEL, dt, _NO_START, rows_k1[off_to], a, base, TIE_REL
+            )
+            best = _fold(vmin, p, i, False, a, best)
         chosen = self._chosen(k, e_s_j, best, "and the engine state " + _LEFT)
         if chosen is None:
             return self._served_as_plant(d, e_s_j)
         engine_on, p_s, node = chosen
-        fuel = float(st.on_fuel_at(np.array([p_s]))[0]) if engine_on else 0.0
+        fuel = _fk.interp_one(p_s, st.on_p_s_w, st.on_fuel_gps) if engine_on else 0.0
         act = self.model.actuators(d, engine_on, p_s)
         target = on_to if engine_on else off_to
         lam = _costate_gpj(rows_k1[target], node, self.bw.grid.de_j)

@@ -33,7 +33,7 @@ FloatArray = npt.NDArray[np.float64]
 TIE_REL = 1e-12
 
 
-#: A decision as _pick folds it: (value, |P_s| tie key, engine on, P_s, node).
+#: A decision as _fold keeps it: (value, |P_s| tie key, engine on, P_s, node).
 Best = tuple[float, float, bool, float, int]
 #: The engine-off branch's stage fuel: none (branch_best reads no breakpoints).
 _NO_FUEL = np.empty(0)
@@ -172,20 +172,6 @@ class DpPolicy:
     def _engine_off_interval(self, d: Demand, e_s_j: float) -> tuple[float, float] | None:
         """(P_s lo, hi) with the engine off at the true E_s, as in stage_of."""
         return self.law.engine_off_interval_w(d, e_s_j)
-
-
-def _pick(
-    val: np.ndarray,
-    p: np.ndarray,
-    engine_on: bool,
-    first_node: int,
-    best: Best | None,
-) -> Best | None:
-    """Fold one branch into the running best; ties go to the smaller |P_s|, then engine on.
-    Within the branch: the least value, and among those within TIE_REL of it the smallest
-    |P_s| (forward_kernel.best_index, one compiled call); across branches: _fold."""
-    i = _fk.best_index(val, p, TIE_REL)
-    return best if i < 0 else _fold(float(val[i]), p, i, engine_on, first_node, best)
 
 
 def _fold(

@@ -94,7 +94,7 @@ def interp(x: FloatArray, xp: FloatArray, fp: FloatArray) -> FloatArray:
 
 @jit()
 def best_index(val: FloatArray, p: FloatArray, tie_rel: float) -> int:
-    """_pick's choice within one branch: argmin of val (the first NaN if any, as np.argmin),
+    """The choice within one branch: argmin of val (the first NaN if any, as np.argmin),
     then among the values within tie_rel * max(1, |min|) of it the smallest |P_s| (the
     first such). -1 when the minimum is not finite."""
     i = 0

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hev_em.dp.forward import TIE_REL, _pick
+from hev_em.dp.forward import TIE_REL, _fold
 from hev_em.dp.forward_kernel import best_index, branch_best, interp, landings
 from hev_em.dp.grid import SNAP_TOL, Grid, floor_snapped
 from hev_em.dp.stage_kernel import check_on_breakpoints
@@ -74,7 +74,7 @@ def test_interp_is_numpy_interp(xs: list[float], fs: list[float], x: list[float]
 
 
 def _best_numpy(val: np.ndarray, p: np.ndarray) -> int:
-    """_pick's rule with numpy: argmin, then the smallest |P_s| within TIE_REL."""
+    """The branch's tie rule with numpy: argmin, then the smallest |P_s| within TIE_REL."""
     i = int(np.argmin(val))
     vmin = float(val[i])
     if not math.isfinite(vmin):
@@ -102,7 +102,7 @@ def test_best_index_without_a_finite_value() -> None:
     p = np.zeros(3)
     assert best_index(np.full(3, math.inf), p, TIE_REL) == -1
     assert best_index(np.array([1.0, math.nan, 0.5]), p, TIE_REL) == -1  # as np.argmin: NaN
-    assert _pick(np.full(3, math.inf), p, True, 0, None) is None
+    assert _fold(math.nan, p, -1, True, 0, None) is None  # a branch without one adds none
 
 
 @given(
