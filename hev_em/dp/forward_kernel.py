@@ -16,8 +16,13 @@ import numpy as np
 import numpy.typing as npt
 
 from hev_em.model.compiled import jit
+from hev_em.model.interp import interp_segment
 
 FloatArray = npt.NDArray[np.float64]
+
+
+#: numpy's formula between two breakpoints (hev_em.model.interp), compiled.
+_segment = jit()(interp_segment)
 
 
 @jit()
@@ -74,13 +79,7 @@ def interp_one(x: float, xp: FloatArray, fp: FloatArray) -> float:
         return fp[n - 1]
     if xp[j] == x:
         return fp[j]
-    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
-    y = slope * (x - xp[j]) + fp[j]
-    if math.isnan(y):
-        y = slope * (x - xp[j + 1]) + fp[j + 1]
-        if math.isnan(y) and fp[j] == fp[j + 1]:
-            y = fp[j]
-    return y
+    return _segment(x, xp[j], xp[j + 1], fp[j], fp[j + 1])
 
 
 @jit()

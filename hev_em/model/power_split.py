@@ -20,6 +20,7 @@ import numpy as np
 from hev_em.model.battery import Battery
 from hev_em.model.demand import Demand
 from hev_em.model.engine_map import EngineMap
+from hev_em.model.interp import interp_segment
 from hev_em.model.motor_generator import MotorGenerator
 from hev_em.model.params import ConfigError, VehicleParams
 from hev_em.model.power_split_envelope import (
@@ -93,13 +94,7 @@ def interp_list(x: float, xp: list[float], fp: list[float]) -> float:
     j = bisect_right(xp, x) - 1
     if j >= len(xp) - 1 or xp[j] == x:
         return fp[j]
-    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
-    y = slope * (x - xp[j]) + fp[j]
-    if math.isnan(y):
-        y = slope * (x - xp[j + 1]) + fp[j + 1]
-        if math.isnan(y) and fp[j] == fp[j + 1]:
-            y = fp[j]
-    return y
+    return interp_segment(x, xp[j], xp[j + 1], fp[j], fp[j + 1])
 
 
 class PowerSplitHybrid:
