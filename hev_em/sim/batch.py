@@ -9,8 +9,8 @@ step loop goes over the drive once; inside a step three compiled loops over the 
 * lambda: constant, or (71) with its saturation and anti-windup, the integrator per run;
 * the engine-on branch (51)-(53): the costs of the step's candidates from the drive table
   (hev_em.sim.batch_table), the least of them with the law's tie rule;
-* the engine-off branch (59), the choice (61) or (E4)-(E6), (E11) on the tick's own
-  advantage, the plant's hold rules, and the plant's realised flow from the table; E_s
+* the engine-off branch (59), the choice (61) or (E4)-(E6) on the tick's own advantage,
+  the plant's hold rules, and the plant's realised flow from the table; E_s
   (25), fuel and start fuel, the engine state.
 
 A (run, step) the table does not answer exactly (the SOE window binds at the run's E_s,
