@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import Any
+from types import ModuleType
 
 import numpy as np
 import numpy.typing as npt
@@ -20,6 +20,7 @@ import numpy.typing as npt
 from hev_em.dp.backward import Backward
 from hev_em.dp.grid import SNAP_TOL
 from hev_em.dp.stages import Stage
+from hev_em.model.compiled import Deferred
 from hev_em.model.demand import Demand
 from hev_em.model.engine_state import EngineState
 from hev_em.model.topology import Topology
@@ -43,19 +44,13 @@ _NO_START = math.nan
 _LEFT = "(the true state left the region the backward pass solved)"
 
 
-class _Compiled:
-    """hev_em.dp.forward_kernel's functions, imported at the first use (numba loads then,
-    not with hev_em.dp) and then plain attributes: no import statement per step."""
+def _forward_kernel() -> ModuleType:
+    from hev_em.dp import forward_kernel  # compiled: load numba on first use
 
-    def __getattr__(self, name: str) -> Any:
-        from hev_em.dp import forward_kernel  # compiled: load numba on first use
-
-        fn = getattr(forward_kernel, name)
-        setattr(self, name, fn)
-        return fn
+    return forward_kernel
 
 
-_fk = _Compiled()
+_fk = Deferred(_forward_kernel)
 
 
 class DpPolicy:

@@ -20,6 +20,14 @@ FloatArray = npt.NDArray[np.float64]
 
 #: check_on_breakpoints' answers: which check failed first (OK: none).
 OK, NOT_INCREASING, NOT_FINITE, DECREASING, NOT_CONVEX = 0, 1, 2, 3, 4
+#: Stage's error message for each answer.
+FAILURES = (
+    "",
+    "on_p_s_w must increase strictly",
+    "engine-on breakpoints must be finite",
+    "engine-on fuel must not decrease with P_s",
+    "engine-on fuel must be convex in P_s",
+)
 
 
 @jit()

@@ -12,14 +12,15 @@ is one point when propelling (MO, eq. (56)-(57)) or an interval when braking
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, fields
-from functools import cache
 from operator import attrgetter
+from types import ModuleType
 
 import numpy as np
 import numpy.typing as npt
 
+from hev_em.model.compiled import Deferred
 from hev_em.model.demand import Demand, DemandSeries
 from hev_em.model.topology import Topology
 from hev_em.strategy.ecms import EcmsLaw
@@ -34,21 +35,13 @@ CONVEX_TOL = 1e-9
 MERGE_W = 1e-6
 
 
-@cache
-def _checker() -> Callable[[FloatArray, FloatArray, float], int]:
-    """stage_kernel.check_on_breakpoints, imported once at the first stage (numba loads then)."""
-    from hev_em.dp.stage_kernel import check_on_breakpoints  # compiled: numba on first use
+def _stage_kernel() -> ModuleType:
+    from hev_em.dp import stage_kernel  # compiled: load numba on first use
 
-    return check_on_breakpoints
+    return stage_kernel
 
 
-#: Why engine-on breakpoints are refused, by stage_kernel.check_on_breakpoints' code (0: ok).
-_ON_FAILURES = {
-    1: "on_p_s_w must increase strictly",
-    2: "engine-on breakpoints must be finite",
-    3: "engine-on fuel must not decrease with P_s",
-    4: "engine-on fuel must be convex in P_s",
-}
+_sk = Deferred(_stage_kernel)
 
 
 @dataclass(frozen=True)
@@ -74,11 +67,11 @@ class Stage:
                 raise ValueError("on_p_s_w and on_fuel_gps must be 1-D and of equal length")
             # Nondecreasing: the DP's rounded-down landings cost the fuel at the cell's
             # lowest P_s. Convex: the law's candidates are then all the kinks.
-            failed = _checker()(
+            failed = _sk.check_on_breakpoints(
                 np.asarray(p, dtype=np.float64), np.asarray(f, dtype=np.float64), CONVEX_TOL
             )
             if failed:
-                raise ValueError(_ON_FAILURES[failed])
+                raise ValueError(_sk.FAILURES[failed])
         if self.off_p_s_w is not None:
             lo, hi = self.off_p_s_w
             if not (np.isfinite(lo) and np.isfinite(hi)) or lo > hi:

@@ -9,6 +9,7 @@ compiles them instead.
 from __future__ import annotations
 
 from collections.abc import Callable
+from types import ModuleType
 from typing import Any
 
 
@@ -24,3 +25,17 @@ def jit(fastmath: Any = False) -> Callable[[Any], Any]:
             return njit(fastmath=fastmath)(f)
 
     return wrap
+
+
+class Deferred:
+    """A compiled module's attributes, imported at the first one asked for: `load` holds the
+    import statement (numba loads then, not when the caller is imported) and each attribute
+    is then a plain one, so a per-step call costs no import."""
+
+    def __init__(self, load: Callable[[], ModuleType]) -> None:
+        self._load = load
+
+    def __getattr__(self, name: str) -> Any:
+        value = getattr(self._load(), name)
+        setattr(self, name, value)
+        return value
